@@ -79,8 +79,10 @@ def available():
 
 
 def run(code, *, mounts=DEFAULT_MOUNTS, inputs=None, outputs=(), heapsize=HEAP_BYTES,
-        timeout=600, prelude=True):
-    """Run `code` in a fresh VM. inputs: {vm_path: bytes}; outputs: vm paths to read back."""
+        timeout=600, prelude=True, echo=None):
+    """Run `code` in a fresh VM. inputs: {vm_path: bytes}; outputs: vm paths to read back.
+    echo: a text file (e.g. sys.stderr) that gets each stdout line as the VM prints it, for
+    runs of an hour whose progress should be visible (and kept) before they end."""
     ok, why = available()
     if not ok:
         raise VMError(why)
@@ -97,11 +99,38 @@ def run(code, *, mounts=DEFAULT_MOUNTS, inputs=None, outputs=(), heapsize=HEAP_B
         job_path = os.path.join(tmp, "job.json")
         with open(job_path, "w") as f:
             json.dump(job, f)
-        proc = subprocess.run(["node", RUNNER, job_path], capture_output=True, text=True,
-                              timeout=timeout, cwd=VM_DIR)
+        if echo is None:
+            proc = subprocess.run(["node", RUNNER, job_path], capture_output=True, text=True,
+                                  timeout=timeout, cwd=VM_DIR)
+        else:
+            proc = _run_echoing(job_path, timeout, echo)
         got = {}
         for vm_path, host in job_outputs:
             if os.path.exists(host):
                 with open(host, "rb") as f:
                     got[vm_path] = f.read()
         return Result(proc.returncode, proc.stdout, proc.stderr, got)
+
+
+def _run_echoing(job_path, timeout, echo):
+    """subprocess.run's result, with stdout copied line by line to `echo` as it arrives."""
+    import threading
+    with tempfile.TemporaryFile(mode="w+") as err:
+        proc = subprocess.Popen(["node", RUNNER, job_path], stdout=subprocess.PIPE, stderr=err,
+                                text=True, cwd=VM_DIR)
+        killed = []
+        timer = threading.Timer(timeout, lambda: (killed.append(1), proc.kill()))
+        timer.start()
+        lines = []
+        try:
+            for line in proc.stdout:
+                lines.append(line)
+                echo.write(line)
+                echo.flush()
+            proc.wait()
+        finally:
+            timer.cancel()
+        if killed:
+            raise subprocess.TimeoutExpired(["node", RUNNER], timeout)
+        err.seek(0)
+        return subprocess.CompletedProcess(proc.args, proc.returncode, "".join(lines), err.read())

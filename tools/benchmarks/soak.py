@@ -142,7 +142,7 @@ def _soak(quick):
     code = VM_CODE.replace("LOOP_FROM", str(loop_from)).replace("MINUTES", str(minutes))
     mounts = mpvm.DEFAULT_MOUNTS + (("/lib/fakechips", os.path.join(ROOT, "host", "fakechips")),)
     res = mpvm.run(code, mounts=mounts, inputs={"/src.bin": src.to_bytes(), "/config.json": cfg.encode()},
-                   heapsize=8 * 1024 * 1024, timeout=4 * 3600).check()
+                   heapsize=8 * 1024 * 1024, timeout=4 * 3600, echo=sys.stderr).check()
     rows = [[int(x) for x in line.split()[1:]] for line in res.stdout.splitlines() if line.startswith("MIN ")]
     if len(rows) != minutes:
         raise RuntimeError("soak stopped after %d of %d minutes: %s" % (len(rows), minutes, res.stdout[-500:]))
