@@ -14,6 +14,8 @@ the faults one after another on a walk (3 s standing, 20 s at 1.3 m/s, 100 Hz, r
     8.0          bus 1 stuck (SDA held, 5 pulses)          leg sensors out, clocked free <= 1 s
     10.0 - 10.3  pelvis saturated (gyro + acc full scale)  QUALITY saturated, velocity recovers
     14.5 -       heel FSR wire open                        flagged after four flat stances
+    15.5 - 16.7  shank IMU frozen (repeats one reading)    flagged in status, re-initialised,
+                                                           back with the first new reading
     20.0 - 22.5  the loop stalls 2.5 s                     fifo_overruns, resumes on whole samples
 
 An open heel wire makes the filter fall back to the midfoot for foot flat after three gait
@@ -39,6 +41,7 @@ IMU = HEALTH.pelvis_imu | HEALTH.thigh_imu | HEALTH.shank_imu
 STUCK_S = 8.0
 SAT = (10.0, 10.3)
 OPEN_S = 14.5
+FROZEN = (15.5, 16.7)
 STALL = (20.0, 2.5)
 COMPARE_S = 14.5                  # the estimate is compared with the fault-free run up to here
 FIFO_S = 512 / 3 / 100.0          # what the 512-word FIFO holds at 100 Hz: 1.7 s
@@ -74,6 +77,7 @@ rig.bus1.stick(5)
 rig.imu['pelvis'].saturate(T0 + SAT0_US, T0 + SAT1_US)
 to(OPEN)
 rig.adc.fault(0, 'open')
+rig.imu['shank'].freeze(T0 + FRZ0_US, T0 + FRZ1_US)
 to(STALL0)
 vb.run(dev, clock, clock.c.now_us + STALL_US, STALL_US)
 to(END)
@@ -96,7 +100,8 @@ def _vm_run():
     code = (VM_CODE.replace("STALL0", repr(STALL[0])).replace("STALL_US", str(int(STALL[1] * 1e6)))
             .replace("END", repr(END_S)).replace("SAT0_US", str(int(SAT[0] * 1e6)))
             .replace("SAT1_US", str(int(SAT[1] * 1e6))).replace("STUCK", repr(STUCK_S))
-            .replace("OPEN", repr(OPEN_S)))
+            .replace("OPEN", repr(OPEN_S)).replace("FRZ0_US", str(int(FROZEN[0] * 1e6)))
+            .replace("FRZ1_US", str(int(FROZEN[1] * 1e6))))
     mounts = mpvm.DEFAULT_MOUNTS + (("/lib/fakechips", os.path.join(ROOT, "host", "fakechips")),)
     res = mpvm.run(code, mounts=mounts, outputs=["/out.bin"],
                    inputs={"/src.bin": src.to_bytes(),
@@ -175,7 +180,7 @@ def test_vm_stuck_bus_is_clocked_free(vm):
     out = (fresh & legs) != legs
     w = (tr >= STUCK_S - 0.1) & (tr < STUCK_S + 1.1)
     assert 10 <= np.sum(out[w]) <= 110                             # the leg bus out <= 1 s
-    assert np.all(fresh[(tr > STUCK_S + 1.1) & (tr < STALL[0])] & IMU == IMU)  # every IMU back
+    assert np.all(fresh[(tr > STUCK_S + 1.1) & (tr < FROZEN[0])] & IMU == IMU)  # every IMU back
     assert np.all(fresh[tr < STALL[0]] & HEALTH.pelvis_imu)        # bus 0 never touched
     st = _status(frames, t0)
     before = [f for tt, f in st if tt < STUCK_S][-1]
@@ -192,6 +197,16 @@ def test_vm_fsr_short_and_open_are_flagged(vm):
     assert all(x & HEALTH.fsr_hallux for tt, x in h if 7.0 < tt < OPEN_S)   # cleared
     assert all(x & HEALTH.fsr_heel for tt, x in h if tt < OPEN_S + 0.5)
     assert any(not x & HEALTH.fsr_heel for tt, x in h if OPEN_S + 0.5 < tt < STALL[0] + 0.1)
+
+
+def test_vm_frozen_shank_is_flagged_and_comes_back(vm):
+    frames, stats, t0 = _vm_run()
+    h = [(tt, f["sensor_health"]) for tt, f in _status(frames, t0)]
+    assert all(x & IMU == IMU for tt, x in h if 6.5 < tt < FROZEN[0] or FROZEN[1] + 1.05 < tt < STALL[0])
+    assert any(not x & HEALTH.shank_imu for tt, x in h if FROZEN[0] + 0.3 < tt < FROZEN[1] + 1.05)
+    ev = [((f.t_us - t0) / 1e6, f.get("code"), f.get("source")) for f in frames if f.name == "event"]
+    assert any(c == EVENT.sensor_lost and s == 4 and FROZEN[0] < tt for tt, c, s in ev)   # bit 4
+    assert any(c == EVENT.sensor_back and s == 4 and FROZEN[1] < tt for tt, c, s in ev)
 
 
 def test_vm_saturated_pelvis_is_flagged_and_the_estimate_recovers(vm, tmp_path):

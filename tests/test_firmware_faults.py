@@ -78,3 +78,52 @@ def test_fsr_open_and_short(tmp_path):
     assert h[0] == ALL                         # the short cleared at the first release
     assert h[-1] == ALL & ~HEALTH.fsr_heel     # open seen after four flat stances (~5 s)
     assert set(_state_per_second(link)) == {50}
+
+
+def test_frozen_imu_is_flagged_reinitialised_and_back(tmp_path):
+    # firmware/imu_plausible.py: 6 axes identical for 0.25 s is a chip that stopped converting
+    # (a real one's noise moves every axis); its bit is cleared in status while it repeats itself,
+    # it is re-initialised at the next retry, and the bit returns with the first new reading
+    dev, rig, clock, link, src = make_device(tmp_path)           # 3 s standing, 4 s walking
+    t0 = clock.c.now_us
+    rig.imu["thigh"].freeze(t0 + 3600000, t0 + 5100000)         # 1.5 s frozen while walking
+    run_for(dev, clock, 7.0)
+    h = _health(link)
+    assert [x[1] for x in h[:3]] == [ALL] * 3                   # standing still is not frozen
+    lost = [t for t, v in h if v == ALL & ~HEALTH.thigh_imu]
+    assert len(lost) in (1, 2)                                   # the 1 or 2 status frames inside
+    assert all(t0 + 3600000 < t <= t0 + 5100000 + 1000000 for t in lost)
+    assert h[-1][1] == ALL
+    ev = [(f.get("code"), f.get("source")) for f in frames_of(link, "event")]
+    assert (EVENT.sensor_lost, 2) in ev and (EVENT.sensor_back, 2) in ev
+    assert set(_state_per_second(link)) == {50}                 # timing kept throughout
+    assert frames_of(link, "status")[-1].get("sensor_health") == ALL
+
+
+def test_still_imu_is_not_frozen():
+    # the noise floor of a chip at rest: one count on one axis is enough to tell it is alive
+    from firmware.imu_plausible import ImuFrozen
+    chk = ImuFrozen(100)
+    r = [10] * 27 + [0] * 5
+    k = [0]
+
+    def step(fresh=0x7F):
+        k[0] += 1
+        r[3] = 10 + (k[0] % 2)                 # pelvis gyro x: +-1 count of noise
+        r[9 + 5] = -5 + (k[0] % 3 == 0)        # thigh gyro z
+        chk.update(r, fresh)
+    r[18 + 0] = 32767                          # shank accelerometer x at full scale (a knock)
+    for _ in range(200):
+        step()
+    assert chk.frozen == 0
+    r[18 + 0] = 100                            # the shank stops converting: frozen after 0.25 s
+    for _ in range(25):
+        step()
+    assert chk.frozen == 0
+    step()
+    assert chk.frozen == 0x10                  # HEALTH.shank_imu only
+    step(0x7F & ~0x10)                         # no new reading from it: says nothing
+    assert chk.frozen == 0x10
+    r[18 + 4] += 1                             # one count moves: alive again
+    step()
+    assert chk.frozen == 0

@@ -4,16 +4,20 @@
     s.poll(now_us, on_sample)    # every loop pass: one FSR conversion step; once a sample period
                                  # the FIFOs are drained; on_sample() once per synchronised instant
                                  # with s.raw (32 ints, raw-packet order) and s.t_us
-    s.retry(now_us)              # about once a second: revive lost chips, build missing ones
+    s.retry(now_us)              # about once a second: revive lost chips, build missing ones,
+                                 # re-initialise frozen ones
 
 firmware.sampler.Sampler (by the drivers' owner) does the synchronisation of the three IMUs on
 their FIFO timestamps; this adapter adds what the loop needs around it: drivers are made by the
 plan's factories so a chip absent at boot can be built later (the Sampler is then rebuilt, a
 rare path that may allocate), the raw packet's values are assembled in one preallocated list
-(FSR: ADS1115 code 0..32767 -> 0..65534 counts), and the health bits are merged into Health.
+(FSR: ADS1115 code 0..32767 -> 0..65534 counts), and the health bits are merged into Health:
+the Sampler's (chips answering) minus the IMUs firmware.imu_plausible finds frozen and the FSRs
+firmware.fsr_plausible finds open or shorted.
 """
 from shared.compat import const
 from firmware.fsr_plausible import FsrPlausible
+from firmware.imu_plausible import ImuFrozen
 from firmware.health import IMU_BITS
 from firmware.sampler import Sampler, wrap_diff
 
@@ -62,6 +66,7 @@ class SensorSet:
         """(Re)build every chip at `rate_hz` and a new Sampler over those that answer."""
         self.rate_hz = rate_hz
         self.fsr_check = FsrPlausible(rate_hz)
+        self.imu_check = ImuFrozen(rate_hz)
         self.period_us = 1000000 // rate_hz
         p = self.plan
         self.imus = [_try(p.make_imu[k], rate_hz) for k in range(3)]
@@ -76,7 +81,11 @@ class SensorSet:
 
     def _merge(self):
         h = self.health
-        h.sensor_health = (h.sensor_health & ~_SENSOR_BITS) | (self.sampler.health & _SENSOR_BITS)
+        h.sensor_health = (h.sensor_health & ~_SENSOR_BITS) | self._answering()
+
+    def _answering(self):
+        """HEALTH bits of the chips that answer and do not repeat themselves."""
+        return self.sampler.health & ~self.imu_check.frozen & _SENSOR_BITS
 
     @property
     def fifo_overruns(self):
@@ -95,6 +104,7 @@ class SensorSet:
     def retry(self, now_us):
         """Revive chips that stopped answering; build the ones that were absent at boot."""
         s = self.sampler
+        s.health &= ~self.imu_check.frozen     # a frozen chip is re-initialised like a lost one
         s.revive()
         p = self.plan
         built = False
@@ -134,12 +144,13 @@ class SensorSet:
                 r[27 + j] = 0 if v < 0 else 2 * v
             chk.update(r, 27, h)
             r[31] = s.fresh
+            self.imu_check.update(r, s.fresh)
             if (s.fresh & _IMUS) != self.fitted:
                 h.samples_dropped = (h.samples_dropped + 1) & 0xFFFF   # an IMU missed this instant
             self.t_us = s.t_us
             made += 1
             on_sample()
-        if h.sensor_health & _SENSOR_BITS != s.health & _SENSOR_BITS:
+        if h.sensor_health & _SENSOR_BITS != self._answering():
             self._merge()
         return made
 
