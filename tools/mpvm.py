@@ -12,10 +12,13 @@ checks) and by `host.process --engine micropython`.
 `locked_call` in the VM prelude runs a function under `micropython.heap_lock()`
 and always unlocks (an exception escaping a locked heap hangs this port).
 
-Limits of this port, measured: `gc.collect()` called from Python frees nothing here
-(`gc.mem_alloc()` never goes down), so heap-trend figures from `gc.mem_free()` mean
-nothing in the VM; `heap_lock()` and a zero `gc.mem_alloc()` delta are the proofs of
-zero allocation. Speed is that of WebAssembly on this machine, not of a board.
+Limits of this port, measured: within one run of code `gc.collect()` frees nothing
+(`gc.mem_alloc()` never goes down) and the heap grows instead of collecting; at the start
+of a new run (a new runPython call, `repeat=`) it frees every unreachable object. So a
+long session is run as `repeat=(chunk, times)`: its chunks start with gc.collect() and read
+the live heap there (tools/benchmarks/soak.py). `heap_lock()` and a zero `gc.mem_alloc()`
+delta are the proofs of zero allocation on the sample path. Speed is that of WebAssembly on
+this machine, not of a board.
 """
 import json
 import os
@@ -79,10 +82,12 @@ def available():
 
 
 def run(code, *, mounts=DEFAULT_MOUNTS, inputs=None, outputs=(), heapsize=HEAP_BYTES,
-        timeout=600, prelude=True, echo=None):
+        timeout=600, prelude=True, echo=None, repeat=None):
     """Run `code` in a fresh VM. inputs: {vm_path: bytes}; outputs: vm paths to read back.
     echo: a text file (e.g. sys.stderr) that gets each stdout line as the VM prints it, for
-    runs of an hour whose progress should be visible (and kept) before they end."""
+    runs of an hour whose progress should be visible (and kept) before they end.
+    repeat: (code, times): after `code`, run this code `times` more times, each as a new run
+    in the same VM (globals kept); garbage is collectable only between runs in this port."""
     ok, why = available()
     if not ok:
         raise VMError(why)
@@ -96,6 +101,8 @@ def run(code, *, mounts=DEFAULT_MOUNTS, inputs=None, outputs=(), heapsize=HEAP_B
         job_outputs = [[p, os.path.join(tmp, "out%d" % i)] for i, p in enumerate(outputs)]
         job = {"heapsize": heapsize, "mounts": [list(m) for m in mounts], "inputs": job_inputs,
                "outputs": job_outputs, "code": (PRELUDE if prelude else "") + code}
+        if repeat is not None:
+            job["repeat"] = {"code": repeat[0], "times": int(repeat[1])}
         job_path = os.path.join(tmp, "job.json")
         with open(job_path, "w") as f:
             json.dump(job, f)

@@ -11,17 +11,17 @@ The wearer: 3 s standing, then a 60 s walk at 1.3 m/s (host.sim) repeated withou
 in time for the whole session (the fake chips replay its walking rows in a loop), raw off,
 state 50 Hz, status 1 Hz, as the board streams to a phone. The device's ticks_us wraps
 every 17.9 min (30 bits) and the 16-bit frame sequence every 21 min at this rate, so an
-hour crosses both several times. Each simulated minute the VM collects and reads
-gc.mem_alloc() and gc.mem_free(); a stream decoder inside the VM follows every frame.
-ASLAC_SOAK_MINUTES=N sets the length (one simulated minute is about 58 s of wall time here).
+hour crosses both several times. Each simulated minute is its own run of code in the same VM
+(tools.mpvm repeat): this port frees garbage only at the start of a run, so each minute begins
+with gc.collect() and reads gc.mem_alloc() (the live heap) and gc.mem_free() there. A stream
+decoder inside the VM follows every frame. ASLAC_SOAK_MINUTES=N sets the length (one simulated
+minute is about 16 s of wall time here).
 
 soak_minutes                       simulated minutes run
-soak_heap_used_slope_bytes_per_h   least-squares slope of gc.mem_alloc() after gc.collect(), minute 2 on.
-                                   CAUTION: in this WebAssembly port gc.collect() called from the program
-                                   does not reclaim garbage (pure garbage stays counted in mem_alloc), so
-                                   this is the allocation rate of loop + fakes + harness, not a leak; the
-                                   sample path itself allocates 0 (heap_lock, tests/test_firmware_vm.py)
-                                   and soak_cpython_objects_growth is the retention figure
+soak_heap_used_slope_bytes_per_h   least-squares slope of the live heap (gc.mem_alloc() right after
+                                   gc.collect() at the start of each minute), minute 2 on: what the
+                                   device + fakes + harness retain (0: flat); the sample path itself
+                                   allocates 0 (heap_lock, tests/test_firmware_vm.py)
 soak_heap_used_range_bytes         max - min of the same; soak_heap_used_bytes_end its last value
 soak_state_interval_us_min/_max    shortest/longest gap between consecutive state stamps (20000)
 soak_frames_bad, soak_seq_gaps     what the decoder on the link saw (0)
@@ -117,16 +117,25 @@ link = SoakLink()
 dev, rig, clock = vb.build(src, '/config.json', [link])
 dev.boot()
 start = clock.c.now_us
+m = 0
 t_wall = time.ticks_ms()
-for m in range(1, MINUTES + 1):
-    vb.run(dev, clock, start + m * 60000000, 2000)
-    gc.collect()
-    now = time.ticks_ms()
-    st = link.status or {}
-    print('MIN', m, gc.mem_alloc(), dev.samples, time.ticks_diff(now, t_wall), link.dec.frames_bad,
-          link.dec.seq_gaps, link.dmin, link.dmax, st.get('uptime_s', -1), st.get('samples_dropped', -1),
-          st.get('fifo_overruns', -1), st.get('loop_load', -1), gc.mem_free())
-    t_wall = now
+"""
+
+# One simulated minute per VM run (mpvm repeat): garbage is freed only at the start of a run in
+# this port, so each minute starts with gc.collect() and reads the live heap: what the loop, the
+# fakes and this harness keep, after m minutes.
+MINUTE_CODE = """
+gc.collect()
+live = gc.mem_alloc()
+free = gc.mem_free()
+m += 1
+vb.run(dev, clock, start + m * 60000000, 2000)
+now = time.ticks_ms()
+st = link.status or {}
+print('MIN', m, live, dev.samples, time.ticks_diff(now, t_wall), link.dec.frames_bad,
+      link.dec.seq_gaps, link.dmin, link.dmax, st.get('uptime_s', -1), st.get('samples_dropped', -1),
+      st.get('fifo_overruns', -1), st.get('loop_load', -1), free)
+t_wall = now
 """
 
 
@@ -142,7 +151,8 @@ def _soak(quick):
     code = VM_CODE.replace("LOOP_FROM", str(loop_from)).replace("MINUTES", str(minutes))
     mounts = mpvm.DEFAULT_MOUNTS + (("/lib/fakechips", os.path.join(ROOT, "host", "fakechips")),)
     res = mpvm.run(code, mounts=mounts, inputs={"/src.bin": src.to_bytes(), "/config.json": cfg.encode()},
-                   heapsize=8 * 1024 * 1024, timeout=4 * 3600, echo=sys.stderr).check()
+                   heapsize=8 * 1024 * 1024, timeout=4 * 3600, echo=sys.stderr,
+                   repeat=(MINUTE_CODE, minutes)).check()
     rows = [[int(x) for x in line.split()[1:]] for line in res.stdout.splitlines() if line.startswith("MIN ")]
     if len(rows) != minutes:
         raise RuntimeError("soak stopped after %d of %d minutes: %s" % (len(rows), minutes, res.stdout[-500:]))
@@ -159,13 +169,13 @@ def soak_minutes(quick):
 
 
 def soak_heap_used_slope_bytes_per_h(quick):
-    free = _col(_soak(quick), 1)[1:]
-    n = len(free)
+    used = _col(_soak(quick), 1)[1:]
+    n = len(used)
     if n < 2:
         return None
     xm = (n - 1) / 2.0
-    ym = sum(free) / n
-    slope = sum((i - xm) * (y - ym) for i, y in enumerate(free)) / sum((i - xm) ** 2 for i in range(n))
+    ym = sum(used) / n
+    slope = sum((i - xm) * (y - ym) for i, y in enumerate(used)) / sum((i - xm) ** 2 for i in range(n))
     return round(slope * 60.0, 1)                  # per minute -> per hour
 
 

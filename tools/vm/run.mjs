@@ -7,6 +7,10 @@
 //   "inputs":   [[vm_path, host_path], ...] single files copied in,
 //   "code":     Python source run as the VM's __main__,
 //   "outputs":  [[vm_path, host_path], ...] files copied out after the run
+//   "repeat":   {"code": "...", "times": N}  optional: after "code", run this N more times,
+//               each in its own runPython call (globals persist). gc.collect() frees garbage
+//               only at the start of a call in this port (inside one call it frees nothing),
+//               so a long run split this way keeps its heap, and can measure it.
 // }
 // stdout of the VM goes to stdout. Exit code 0 when the code ran to the end, 1 when it
 // raised (the traceback goes to stderr), 2 for a bad job.
@@ -68,6 +72,8 @@ for (const [vmPath, hostPath] of job.inputs || []) {
 let rc = 0;
 try {
   mp.runPython(job.code || "");
+  const rep = job.repeat;
+  for (let i = 0; rep && i < rep.times; i++) mp.runPython(rep.code);
 } catch (e) {
   process.stderr.write(String(e.message || e) + "\n");
   rc = 1;
