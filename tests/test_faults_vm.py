@@ -23,8 +23,8 @@ cycles (shared/aslac/contact.py; no foot-flat fix until then), so it comes after
 checks. The simulated session is 23 s; the VM runs it in 15-35 s of
 wall time (machine load). Frames are decoded in CPython and checked against the fault-free run
 of the same walk in CPython (the fixed-point filter is bit-exact in both, so the fault-free
-estimate is the reference). The wrong WHO_AM_I at boot stays a CPython test
-(test_firmware_faults.py): it needs its own boot.
+estimate is the reference). The wrong WHO_AM_I at boot needs its own boot: a second, short VM
+session (test_vm_wrong_chip_at_boot_is_flagged_and_the_rest_runs).
 """
 import functools
 import os
@@ -237,3 +237,33 @@ def test_vm_stalled_loop_overruns_the_fifos_and_resumes(vm):
     n_after = np.sum(tr > STALL[0])
     expect = (END_S - STALL[0] - (STALL[1] - FIFO_S)) * 100
     assert abs(n_after - expect) <= 6
+
+
+WRONG_CHIP_CODE = """
+from fakechips.source import Source
+from firmware.runtime import virtual_board as vb
+
+src = Source.from_bytes(open('/src.bin', 'rb').read())
+link = vb.CaptureLink()
+dev, rig, clock = vb.build(src, '/config.json', [link], rig_kw={'who_am_i': {'shank': 0x69}})
+dev.boot()
+vb.run(dev, clock, clock.c.now_us + 2500000, 1000)
+open('/out.bin', 'wb').write(link.captured())
+"""
+
+
+def test_vm_wrong_chip_at_boot_is_flagged_and_the_rest_runs(vm):
+    # an LSM6DS3 (WHO_AM_I 0x69) where the shank's LSM6DSOX (0x6C) should be: refused at boot,
+    # its bit clear in status, the other sensors and the 50 Hz state stream run on
+    _, src = walk(STAND_S, 2.0)
+    mounts = vm.DEFAULT_MOUNTS + (("/lib/fakechips", os.path.join(ROOT, "host", "fakechips")),)
+    res = vm.run(WRONG_CHIP_CODE, mounts=mounts, outputs=["/out.bin"],
+                 inputs={"/src.bin": src.to_bytes(),
+                         "/config.json": _config_json(STAND_S, 2.0, True).encode()},
+                 heapsize=8 * 1024 * 1024, timeout=300).check()
+    frames, stats = decode_all(res.outputs["/out.bin"])
+    st = [f.fields() for f in frames if f.name == "status"]
+    assert st and all(f["sensor_health"] == 0x0FFF & ~HEALTH.shank_imu for f in st)
+    assert abs(sum(f.name == "state" for f in frames) - 125) <= 1          # 2.5 s at 50 Hz
+    fresh = {f.get("fresh") for f in frames if f.name == "raw"}
+    assert 0x7F & ~HEALTH.shank_imu in fresh and not any(x & HEALTH.shank_imu for x in fresh)
