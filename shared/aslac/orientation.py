@@ -8,7 +8,7 @@ Structure as the float reference: q = Rz(delta) * q_inc * q_gyr.
   q_gyr  Q28 strapdown integration of the bias-corrected gyro (shared.fx_quat28)
   q_inc  Q28 inclination correction: the specific force rotated into the gyro frame is low-passed
          (2nd order with the float Butterworth's poles, state-variable form, Q12 counts) and the
-         smallest rotation taking it onto +z is applied every sample
+         smallest rotation taking it onto +z is applied every sample (shared.aslac.inclination)
   delta  heading offset, turn28 (2^28 = one turn), pulled to the magnetometer heading with
          tau_mag (shared.aslac.heading)
   bias   gyro bias, rad/s Q26, scalar-covariance Kalman update at rest ((rad/s)^2 Q40) plus
@@ -22,11 +22,11 @@ Not ported: the impact rejection (off by default in the float reference too) and
 """
 from shared.compat import const
 from shared.fx import SMALL_MAX, div, mul, rshift
-from shared.fx_quat28 import (q28_integrate_into, q28_mul_into, q28_normalize_into,
-                              q28_renorm_into, q28_to_q14_into)
+from shared.fx_quat28 import q28_integrate_into, q28_mul_into, q28_renorm_into, q28_to_q14_into
 from shared.aslac.heading import mag_update, wrap_t28
+from shared.aslac.inclination import init_mean, lowpass, tilt_correct
 from shared.fx_trig import cos14, sin14
-from shared.fx_vec import mrotate_into, mrotate_wide_into, norm3, qmatrix_into
+from shared.fx_vec import mrotate_into, norm3, qmatrix_into
 
 ACC_REJECTED = const(1)
 MAG_REJECTED = const(2)
@@ -41,8 +41,6 @@ _ONE28 = const(0x10000000)
 _GYR_Q30 = const(1311823)         # rad/s per gyro count (0.0012217304764) * 2^30
 _GYR_HI = const(40)               # _GYR_Q30 >> 15
 _GYR_LO = const(1103)             # _GYR_Q30 & 0x7FFF
-_LP_MAX = const(0xFFFFFFF)        # low-pass output saturates at 2^28 - 1 (Q12 counts)
-_S2_EXACT = const(0x8000)         # tilt^2 (Q28) below which one Newton renorm is exact
 _SNAP_T28 = const(22369621)       # 30 deg in turn28: the float reference's SNAP_RAD
 
 
@@ -63,7 +61,7 @@ class Orientation:
         self._m6 = [0] * 9               # R(q6), shared by the motion bias and the heading
         self._c = [0, 0, 0, 0]
         self.v = [0, 0, 0]               # scratch vector
-        self.u = [0, 0, 0]
+        self.u = [0, 0, 0]               # tilt_correct: the low-pass direction in E' (Q28)
         self.delta = 0                   # turn28
         self.heading_init = False
         self.bias = [0, 0, 0]            # rad/s Q26
@@ -103,68 +101,6 @@ class Orientation:
         self.w = [0, 0, 0]               # bias-corrected rate, sensor frame, rad/s Q20
 
     # -- pieces ---------------------------------------------------------------------------
-    def _lp_reset(self, v):
-        for i in range(3):
-            self.lp_y[i] = v[i]
-            self.lp_d[i] = 0
-
-    def _lowpass(self, v):
-        """2nd-order low-pass of v (Q12 counts) in place, state-variable form with the poles of
-        the float reference's bilinear Butterworth (a1 = A + B - 2, a2 = 1 - B):
-            d += A (x - y) - B d   (d: y's step, Q12 counts * 2^8)     y += d
-        so the tiny A (2.2e-5 at tau 3 s, 100 Hz) acts on a 2^8 finer state: dead band 0.04
-        counts instead of the 16 counts of a direct-form biquad."""
-        s = self.s
-        fast = self.recover_us > 0
-        if fast != self.lp_fast:
-            self.lp_fast = fast
-            self._lp_reset(self.lp_y)
-        if fast:
-            ka = s.lpf_a_q30
-            kb = s.lpf_b_q30
-        else:
-            ka = s.lp_a_q30
-            kb = s.lp_b_q30
-        y = self.lp_y
-        d = self.lp_d
-        for i in range(3):
-            yi = y[i]
-            di = d[i] + mul(ka, v[i] - yi, 22) - mul(kb, d[i], 30)
-            if di > 0x1FFFFFFF:
-                di = 0x1FFFFFFF
-            elif di < -0x1FFFFFFF:
-                di = -0x1FFFFFFF
-            d[i] = di
-            yi += (di >> 7) + 1 >> 1 if di >= 0 else -((-di >> 7) + 1 >> 1)   # rshift(di, 8)
-            if yi > _LP_MAX:
-                yi = _LP_MAX
-            elif yi < -_LP_MAX:
-                yi = -_LP_MAX
-            y[i] = yi
-            v[i] = yi
-
-    def _init_mean(self, v, dt, static):
-        """Start / long gap: inclination from the running mean of the specific force in the gyro
-        frame (v, counts, replaced by the mean in Q12) for init_mean_us, then the low-pass from
-        that mean (recovery time constants unless every sample was in the static start)."""
-        sm = self.init_sum
-        self.init_n += 1
-        for i in range(3):
-            sm[i] += v[i]                       # < 56755 * samples in init_mean_us
-            v[i] = div(sm[i], self.init_n, 12)
-        self.init_us += dt
-        if not static:
-            self.init_moving = True
-        if self.init_moving:
-            self.recover_us = self.s.recover_us  # bias in motion paused, dip not checked
-        if self.init_us >= self.s.init_mean_us or self.init_n >= 4096:   # (sum < 2^28)
-            self.init_us = -1
-            self.lp_fast = self.init_moving
-            self._lp_reset(v)
-            if self.reinit:                     # heading: re-converge fast, now on a good tilt
-                self.reinit = False
-                self.recover_mag_us = self.s.recover_mag_us
-
     def _rest_detect(self, raw, at, k):
         """True when still (deviation from the rest low-passes below the thresholds)."""
         s = self.s
@@ -364,46 +300,18 @@ class Orientation:
             if sat:
                 corr_ok = False
             else:
-                self._init_mean(v, dt, static)
+                init_mean(self, v, dt, static)
         elif acc_sat:                                   # held: the low-pass output as it was
             for i in range(3):
                 v[i] = self.lp_y[i]
         else:
             for i in range(3):
                 v[i] = v[i] << 12                       # Q12 counts, |v_i| < 56755 * 2^12 < 2^28
-            self._lowpass(v)
+            lowpass(self, v)
         qi = self.q_inc
-        n = 0
-        if corr_ok:
-            q28_to_q14_into(self.q14, qi)
-            qmatrix_into(m, self.q14)
-            mrotate_wide_into(v, m, v)                  # low-pass in E' (Q12 counts)
-            n = norm3(v[0], v[1], v[2])
-        corr_ok = n > 0
-        ux = 0
-        uy = 0
-        if corr_ok:
-            ux = div(v[0], n, 28)
-            uy = div(v[1], n, 28)
-            uz = div(v[2], n, 28)
-            c = self._c
-            if uz > -0x10000000 + 26844:                 # az > -0.9999
-                c[0] = (_ONE28 + uz) >> 1                  # cw * corr = [(1+uz)/2, uy/2, -ux/2, 0]
-                c[1] = uy >> 1
-                c[2] = -(ux >> 1)
-                c[3] = 0
-            else:
-                c[0] = 0
-                c[1] = _ONE28
-                c[2] = 0
-                c[3] = 0
-            q28_mul_into(qi, c, qi)
-            s2 = mul(ux, ux, 28) + mul(uy, uy, 28)
-            if s2 < _S2_EXACT:
-                q28_renorm_into(qi, qi)
-                q28_renorm_into(qi, qi)
-            else:
-                q28_normalize_into(qi, qi)
+        corr_ok = corr_ok and tilt_correct(self, v, m)
+        ux = self.u[0]
+        uy = self.u[1]
         q6 = self.q6
         q28_mul_into(q6, qi, q)
         q28_renorm_into(q6, q6)
