@@ -32,6 +32,10 @@ def test_single_sample_at_a_standard_full_scale_is_saturation():
     assert Q.clipped(acc, Q.ACC_RANGE_MIN_M_S2, Q.ACC_FULL_SCALES_M_S2)[400]
     acc[400, 0] = 120.0                                # a one-sample peak below any range
     assert not Q.clipped(acc, Q.ACC_RANGE_MIN_M_S2, Q.ACC_FULL_SCALES_M_S2).any()
+    acc[400, 0] = 15.99 * 9.80665                      # LSM6DSOX top code (0.488 mg x 32767)
+    assert Q.clipped(acc, Q.ACC_RANGE_MIN_M_S2, Q.ACC_FULL_SCALES_M_S2)[400]
+    acc[400, 0] = 38.91                                # an impact of 3.97 g on a 16 g chip:
+    assert not Q.clipped(acc, Q.ACC_RANGE_MIN_M_S2, Q.ACC_FULL_SCALES_M_S2).any()  # not 4 g
 
 
 def test_frozen_sensor_and_gaps():

@@ -25,7 +25,11 @@ def clipped(x, floor, full_scales=()):
 
     A clipped channel repeats its extreme value exactly; require the extreme to be reached on at
     least 3 samples and to be above `floor` so ordinary peaks are not called saturation, or the
-    extreme to lie within 1 % below one of the standard `full_scales`."""
+    extreme to lie within 0.2 % below one of the standard `full_scales`. A chip's top code in SI
+    is its full scale times 32767/32768 (or, with a datasheet sensitivity such as the LSM6DSOX's
+    0.488 mg/LSB, 0.06 % below the nominal range); a 1 % band also took ordinary peaks near a
+    smaller range for clipping: a 38.9 m/s^2 pelvis impact of a ±16 g chip, 0.8 % below 4 g, held
+    the velocity for a sample (0.39 m/s lost) in a simulated stop-and-go sprint."""
     x = np.asarray(x, dtype=float)
     out = np.zeros(len(x), dtype=bool)
     for i in range(x.shape[1]):
@@ -36,7 +40,7 @@ def clipped(x, floor, full_scales=()):
         if top < floor:
             continue
         at = col >= top * (1.0 - 1e-6)
-        on_fs = any(0.99 * fs <= top <= 1.001 * fs for fs in full_scales)
+        on_fs = any(0.998 * fs <= top <= 1.001 * fs for fs in full_scales)
         if int(at.sum()) >= 3 or on_fs:
             out |= at
     return out
