@@ -28,8 +28,9 @@ soak_frames_bad, soak_seq_gaps     what the decoder on the link saw (0)
 soak_samples_lost                  100 Hz instants expected minus instants the loop processed
 soak_uptime_error_s                status uptime_s at the end minus the simulated session length
 soak_vm_speed_ratio_last_first     wall time of the last simulated minute / the first (1: no slow-down)
-soak_cpython_objects_growth        the same soak in CPython: objects alive after gc.collect() at the end
-                                   minus after minute 1 (0: nothing retained)
+soak_cpython_objects_growth        the same soak in CPython (same decoder on the link): objects alive after
+                                   gc.collect() at the end minus after minute 1 (0: nothing retained)
+soak_cpython_blocks_growth         the same, sys.getallocatedblocks() (a buffer growing in place shows)
 soak_fixed_24h_max_state_frac      largest |int| anywhere in the fixed-point filter state / (2^30 - 1)
                                    while walking with the counters of a 24 h run (<1: no overflow);
                                    the raw ticks_us stamp (Aslac.t_prev, 0..2^30-1 by definition, it
@@ -255,12 +256,16 @@ class _LoopSource:
         return self.base.fsr_code(self._row(row), channel)
 
 
-def soak_cpython_objects_growth(quick):
-    """Python objects alive after gc.collect() at the end minus after minute 1, same soak in CPython
-    (gc.collect() in the WebAssembly VM does not reclaim garbage, so the VM cannot show a leak)."""
+def _cpython_soak(quick):
+    """(objects, allocated blocks) after gc.collect() each minute: the same soak in CPython, with
+    the same in-loop stream decoder on the link as the VM's (gc.collect() frees garbage inside a
+    run there only between runs, and MicroPython cannot list its objects)."""
+    if ("cpy", quick) in _CACHE:
+        return _CACHE[("cpy", quick)]
     import gc
     import tempfile
     from firmware.runtime import virtual_board as vb
+    from shared.protocol.decoder import StreamDecoder
     from tests.firmware_common import _config_json, walk
     minutes = int(os.environ.get("ASLAC_SOAK_MINUTES", 3 if quick else 60))
     _, base = walk(_STAND_S, _WALK_S)
@@ -268,19 +273,42 @@ def soak_cpython_objects_growth(quick):
     path = os.path.join(tempfile.mkdtemp(), "config.json")
     with open(path, "w") as f:
         f.write(_config_json(_STAND_S, _WALK_S, False))
-    link = vb.CaptureLink(keep=False)
+
+    class _DecodingLink(vb.CaptureLink):
+        def __init__(self):
+            vb.CaptureLink.__init__(self, keep=False)
+            self.dec = StreamDecoder()
+
+        def write(self, data):
+            for _ in self.dec.feed(data):
+                pass
+    link = _DecodingLink()
     dev, rig, clock = vb.build(src, path, [link])
     rig.clock.set(base.t_us[0] - 1)
     dev.boot()
     start = clock.c.now_us
-    counts = []
+    rows = []
     for m in range(1, minutes + 1):
         vb.run(dev, clock, start + m * 60000000, 2000)
         gc.collect()
-        counts.append(len(gc.get_objects()))
+        rows.append((len(gc.get_objects()), sys.getallocatedblocks()))
     if dev.samples < minutes * 6000 - 10:
         raise RuntimeError("CPython soak processed %d samples, expected %d" % (dev.samples, minutes * 6000))
-    return counts[-1] - counts[0]
+    _CACHE[("cpy", quick)] = rows
+    return rows
+
+
+def soak_cpython_objects_growth(quick):
+    """Python objects alive after gc.collect() at the end minus after minute 1, same soak in CPython."""
+    rows = _cpython_soak(quick)
+    return rows[-1][0] - rows[0][0]
+
+
+def soak_cpython_blocks_growth(quick):
+    """CPython's allocated memory blocks (sys.getallocatedblocks) at the end minus after minute 1:
+    catches a buffer that grows without new objects (a bytearray appended to)."""
+    rows = _cpython_soak(quick)
+    return rows[-1][1] - rows[0][1]
 
 
 def soak_fixed_24h_max_state_frac(quick):
@@ -345,6 +373,7 @@ def _enabled(argv=None, environ=None):
 MEASURES = _ALL if _enabled() else []
 REFERENCE = {
     "soak_cpython_objects_growth": "must be 0 (heap flat, issue 8)",
+    "soak_cpython_blocks_growth": "~0 (a few blocks of noise)",
     "soak_state_interval_us_max": "20000 (50 Hz)",
     "soak_frames_bad": "must be 0",
     "soak_seq_gaps": "must be 0",
