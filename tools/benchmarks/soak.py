@@ -30,7 +30,7 @@ soak_uptime_error_s                status uptime_s at the end minus the simulate
 soak_vm_speed_ratio_last_first     wall time of the last simulated minute / the first (1: no slow-down)
 soak_cpython_objects_growth        the same soak in CPython (same decoder on the link): objects alive after
                                    gc.collect() at the end minus after minute 1 (0: nothing retained)
-soak_cpython_blocks_growth         the same, sys.getallocatedblocks() (a buffer growing in place shows)
+soak_cpython_blocks_growth         the same, sys.getallocatedblocks(): untracked allocations too
 soak_fixed_24h_max_state_frac      largest |int| anywhere in the fixed-point filter state / (2^30 - 1)
                                    while walking with the counters of a 24 h run (<1: no overflow);
                                    the raw ticks_us stamp (Aslac.t_prev, 0..2^30-1 by definition, it
@@ -305,8 +305,9 @@ def soak_cpython_objects_growth(quick):
 
 
 def soak_cpython_blocks_growth(quick):
-    """CPython's allocated memory blocks (sys.getallocatedblocks) at the end minus after minute 1:
-    catches a buffer that grows without new objects (a bytearray appended to)."""
+    """CPython's allocated small memory blocks (sys.getallocatedblocks) at the end minus after
+    minute 1: allocations that are not objects the collector tracks (ints, strings, buffers'
+    headers); a buffer growing in place does not show in either figure."""
     rows = _cpython_soak(quick)
     return rows[-1][1] - rows[0][1]
 
@@ -373,7 +374,7 @@ def _enabled(argv=None, environ=None):
 MEASURES = _ALL if _enabled() else []
 REFERENCE = {
     "soak_cpython_objects_growth": "must be 0 (heap flat, issue 8)",
-    "soak_cpython_blocks_growth": "~0 (a few blocks of noise)",
+    "soak_cpython_blocks_growth": "small against the 342000 in use",
     "soak_state_interval_us_max": "20000 (50 Hz)",
     "soak_frames_bad": "must be 0",
     "soak_seq_gaps": "must be 0",
