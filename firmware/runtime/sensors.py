@@ -102,7 +102,8 @@ class SensorSet:
         return n
 
     def retry(self, now_us):
-        """Revive chips that stopped answering; build the ones that were absent at boot."""
+        """Revive chips that stopped answering or repeat themselves (frozen: re-initialised); build
+        the ones that were absent at boot."""
         s = self.sampler
         s.health &= ~self.imu_check.frozen     # a frozen chip is re-initialised like a lost one
         s.revive()
