@@ -3,7 +3,7 @@
     python -m tools.bench [--quick] [--json] [--only KEY ...] [--markdown docs/BENCHMARKS.md] [--soak]
 
 --soak adds the long soak figures (a simulated 60-minute session through the firmware loop in
-the MicroPython VM, about an hour of wall time; ASLAC_SOAK_MINUTES=N shortens it); they are not
+the MicroPython VM, about 25 minutes of wall time; ASLAC_SOAK_MINUTES=N shortens it); they are not
 part of a normal run.
 
 Prints one line per figure and, with --json, one JSON object as the last line with every
@@ -107,7 +107,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="shorter runs, under 5 minutes on 2 cores")
     ap.add_argument("--json", action="store_true", help="print one JSON line with every key last")
     ap.add_argument("--only", nargs="+", metavar="KEY", help="measure only these keys")
-    ap.add_argument("--soak", action="store_true", help="also run the soak figures (about an hour)")
+    ap.add_argument("--soak", action="store_true", help="also run the soak figures (about 25 minutes more)")
     ap.add_argument("--markdown", metavar="FILE", help="also write the results table (Markdown) to FILE")
     args = ap.parse_args(argv)
     if args.soak:

@@ -1,5 +1,5 @@
 """Soak: a simulated 60-minute session through the firmware loop in the MicroPython VM, and
-the fixed-point state fast-forwarded to 24 hours. A benchmark, not a CI test (about an hour).
+the fixed-point state fast-forwarded to 24 hours. A benchmark, not a CI test (about 25 minutes).
 
     ASLAC_SOAK=1 python -m tools.bench [--quick]           # every figure, soak included
     python -m tools.bench --only soak_heap_used_slope_bytes_per_h soak_state_interval_us_max
