@@ -20,13 +20,16 @@ difference to the float reference on the simulator's scenario library.
                                      (--quick: the first 600 samples of one recording)
   fixed_vel_rms_mps_walk/jog/jump, fixed_loop_end_point_pct, fixed_jog_distance_err_pct,
   fixed_stand_drift_m                the fixed engine alone against simulator truth (host.evaluate,
-                                     worst axis), as the float reference's accuracy keys
-Recordings: seed 1 of loop, jog, jumpwalk, stopgo, stand (--quick: jog only).
+                                     worst axis), as the float reference's accuracy keys: the mean
+                                     over seeds 1-3
+Recordings: seeds 1-3 of loop, jog, jumpwalk, stopgo, stand, as tools/benchmarks/accuracy.py
+(--quick: jog seed 1 only, the loop walked once). The VM runs every one of them whole.
 """
 import numpy as np
 
 _CACHE = {}
 SCENARIOS = ("loop", "jog", "jumpwalk", "stopgo", "stand")
+SEEDS = (1, 2, 3)
 
 
 def _recordings(quick):
@@ -34,8 +37,9 @@ def _recordings(quick):
     names = ("jog",) if quick else SCENARIOS
     out = []
     for n in names:
-        m, rec, truth, setup = accuracy.simulate(n, 1, quick=quick)
-        out.append((n, rec, truth))
+        for seed in ((1,) if quick else SEEDS):
+            m, rec, truth, setup = accuracy.simulate(n, seed, quick=quick)
+            out.append((n, rec, truth))
     return out
 
 
@@ -103,7 +107,7 @@ MEASURES = [
 def _truth(kind, fn):
     def measure(quick):
         got = [fn(c["truth"]) for c in _compare(quick)[0] if c["name"] == kind]
-        return round(got[0], 4) if got else None
+        return round(float(np.mean(got)), 4) if got else None
     return measure
 
 
