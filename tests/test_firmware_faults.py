@@ -59,6 +59,14 @@ def test_wrong_chip_at_boot_is_flagged_and_the_rest_runs(tmp_path):
     assert abs(len(frames_of(link, "state")) - 125) <= 1         # 2.5 s at 50 Hz
     fresh = {f.get("fresh") for f in frames_of(link, "raw")[1:]}
     assert fresh == {0x7F & ~HEALTH.shank_imu}
+    chip = rig.imu["shank"]                    # the right chip is fitted (hot-swapped) and powered
+    chip.who_am_i = 0x6C
+    chip.power_on()
+    n_raw = len(frames_of(link, "raw"))
+    run_for(dev, clock, 2.0)
+    assert _health(link)[-1][1] == ALL         # built at the next retry (<= 1 s), then in status
+    fresh = [f.get("fresh") for f in frames_of(link, "raw")[n_raw:]]
+    assert fresh[-50:] == [0x7F] * 50          # and in the synchronised stream
 
 
 def test_fsr_open_and_short(tmp_path):
