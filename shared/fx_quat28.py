@@ -2,7 +2,7 @@
 
 Why: a Q14 quaternion resolves 6.1e-5 of half-angle, so at 100 Hz a rotation slower
 than ~0.35 deg/s rounds away every step and a constant rate gains up to 0.5 LSB of
-systematic error per step (shared.fx_vec.qdelta_into). In Q28 (1.0 = 2^28, LSB
+systematic error per step (shared.fx_quat.qdelta_into). In Q28 (1.0 = 2^28, LSB
 3.7e-9) one gyro count of an LSM6DSOX at 2000 deg/s over 10 ms (1.2e-5 rad) is 3300
 LSB. Keep the filter state here and take a Q14 copy (`q28_to_q14_into`) for
 rotating vectors with shared.fx_vec.
@@ -78,7 +78,7 @@ def q28_integrate_into(out, q, tx, ty, tz):
     """out = q * exp(theta / 2): one gyro step. q: Q28 unit; theta = omega*dt, rad in Q30.
 
     Components of theta saturate at ±2^29 (0.5 rad). exp uses the series of
-    shared.fx_vec.qdelta_into, evaluated in Q30 with exact multiplies; then
+    shared.fx_quat.qdelta_into, evaluated in Q30 with exact multiplies; then
     out = q + q * (exp - 1), so the small increment is formed at full resolution.
     Renormalise (q28_renorm_into) every step or every few steps."""
     # inlined (same results as the shared.fx calls they replace, tests/test_fx_inline.py):

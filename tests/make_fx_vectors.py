@@ -18,7 +18,7 @@ import os
 import random
 import sys
 
-from shared import fx, fx_quat28, fx_trig, fx_vec
+from shared import fx, fx_quat, fx_quat28, fx_trig, fx_vec
 from tests.portable import test_fx_sweeps
 
 PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "portable", "fx_vectors.json")
@@ -32,12 +32,12 @@ SCALAR = {"mul": fx.mul, "mul_q14": fx.mul_q14, "div": fx.div, "recip": fx.recip
           "isqrt_round": fx.isqrt_round, "sqrt_q14": fx.sqrt_q14, "sin14": fx_trig.sin14,
           "cos14": fx_trig.cos14, "atan2_turn16": fx_trig.atan2_turn16,
           "rad_q30_to_turn16": fx_trig.rad_q30_to_turn16, "norm3": fx_vec.norm3}
-INTO = {"normalize3_into": (fx_vec.normalize3_into, 3), "qnormalize_into": (fx_vec.qnormalize_into, 4),
-        "qrenorm_into": (fx_vec.qrenorm_into, 4), "qmul_into": (fx_vec.qmul_into, 4),
-        "qconj_into": (fx_vec.qconj_into, 4), "qmatrix_into": (fx_vec.qmatrix_into, 9),
+INTO = {"normalize3_into": (fx_vec.normalize3_into, 3), "qnormalize_into": (fx_quat.qnormalize_into, 4),
+        "qrenorm_into": (fx_quat.qrenorm_into, 4), "qmul_into": (fx_quat.qmul_into, 4),
+        "qconj_into": (fx_quat.qconj_into, 4), "qmatrix_into": (fx_quat.qmatrix_into, 9),
         "mrotate_into": (fx_vec.mrotate_into, 3), "mrotate_t_into": (fx_vec.mrotate_t_into, 3),
-        "mrotate_wide_into": (fx_vec.mrotate_wide_into, 3), "qrotate_into": (fx_vec.qrotate_into, 3),
-        "qrotate_inv_into": (fx_vec.qrotate_inv_into, 3), "qdelta_into": (fx_vec.qdelta_into, 4),
+        "mrotate_wide_into": (fx_vec.mrotate_wide_into, 3), "qrotate_into": (fx_quat.qrotate_into, 3),
+        "qrotate_inv_into": (fx_quat.qrotate_inv_into, 3), "qdelta_into": (fx_quat.qdelta_into, 4),
         "q28_mul_into": (fx_quat28.q28_mul_into, 4), "q28_integrate_into": (fx_quat28.q28_integrate_into, 4),
         "q28_renorm_into": (fx_quat28.q28_renorm_into, 4), "q28_normalize_into": (fx_quat28.q28_normalize_into, 4),
         "q28_to_q14_into": (fx_quat28.q28_to_q14_into, 4), "q28_from_q14_into": (fx_quat28.q28_from_q14_into, 4)}
@@ -119,7 +119,7 @@ def build():
         q = _unit_q(rnd)
         into("qmatrix_into", q)
         m = [0] * 9
-        fx_vec.qmatrix_into(m, q)
+        fx_quat.qmatrix_into(m, q)
         v = [rnd.randint(-32767, 32767) for _ in range(3)]
         into("mrotate_into", m, v)
         into("mrotate_t_into", m, v)

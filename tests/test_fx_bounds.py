@@ -8,7 +8,7 @@ the same extremes under heap_lock(), where a big int would raise MemoryError."""
 import itertools
 import random
 
-from shared import fx, fx_quat28 as Q, fx_trig as T, fx_vec as V
+from shared import fx, fx_quat28 as Q, fx_trig as T, fx_vec as V, fx_quat as QV
 
 LO, HI = -(1 << 30), (1 << 30) - 1
 LIM = fx.SMALL_MAX
@@ -119,7 +119,7 @@ def test_vector_functions_at_their_limits():
         V.normalize3_into(out3, C(*v))
         V.norm3(*C(*v))
     for q in itertools.product(ext, repeat=4):
-        V.qnormalize_into(out4, C(*q))
+        QV.qnormalize_into(out4, C(*q))
     # Q14 quaternions of norm up to the documented limits, int16 vectors at full scale
     h = 16384
     quats = [[h, 0, 0, 0], [-h, 0, 0, 0], [8192, 8192, 8192, 8192], [11585, 11585, 0, 0],
@@ -127,23 +127,23 @@ def test_vector_functions_at_their_limits():
     vecs = [list(v) for v in itertools.product((32767, -32767), repeat=3)]
     wide = [list(v) for v in itertools.product((1 << 28, -(1 << 28)), repeat=3)]
     for q in quats:
-        V.qmatrix_into(m, C(*q))
+        QV.qmatrix_into(m, C(*q))
         mc = C(*m)
         for v in vecs:
             V.mrotate_into(out3, mc, C(*v))
             V.mrotate_t_into(out3, mc, C(*v))
-            V.qrotate_into(out3, C(*q), C(*v))
-            V.qrotate_inv_into(out3, C(*q), C(*v))
+            QV.qrotate_into(out3, C(*q), C(*v))
+            QV.qrotate_inv_into(out3, C(*q), C(*v))
         for v in wide:
             V.mrotate_wide_into(out3, mc, C(*v))
     # qmul and qrenorm at |q| = 1.99 and 1.4 (their limits)
     big = [16303 * 2, 0, 0, 0]
-    V.qmul_into(out4, C(*big), C(*big))
-    V.qmul_into(out4, C(16303, 16303, 16303, 16303), C(16303, -16303, 16303, -16303))
+    QV.qmul_into(out4, C(*big), C(*big))
+    QV.qmul_into(out4, C(16303, 16303, 16303, 16303), C(16303, -16303, 16303, -16303))
     for q in ([22937, 0, 0, 0], [11468, 11468, 11468, 11468], [0, 0, 0, 0], [16384, 100, -100, 5]):
-        V.qrenorm_into(out4, C(*q))
+        QV.qrenorm_into(out4, C(*q))
     for t in itertools.product((LIM, -LIM, 1 << 29, 0, 12345), repeat=3):
-        V.qdelta_into(out4, *C(*t))
+        QV.qdelta_into(out4, *C(*t))
 
 
 def test_vector_functions_random():
@@ -152,14 +152,14 @@ def test_vector_functions_random():
     for _ in range(1500):
         v = [rnd.randint(-LIM, LIM) >> rnd.randint(0, 30) for _ in range(4)]
         V.normalize3_into(out3, C(*v[:3]))
-        V.qnormalize_into(out4, C(*v))
+        QV.qnormalize_into(out4, C(*v))
         q = list(out4)
-        V.qmatrix_into(m, C(*q))
-        V.qrotate_into(out3, C(*q), C(*[rnd.randint(-32767, 32767) for _ in range(3)]))
+        QV.qmatrix_into(m, C(*q))
+        QV.qrotate_into(out3, C(*q), C(*[rnd.randint(-32767, 32767) for _ in range(3)]))
         V.mrotate_wide_into(out3, C(*m), C(*[rnd.randint(-(1 << 28), 1 << 28) for _ in range(3)]))
-        V.qmul_into(out4, C(*q), C(*q))
-        V.qrenorm_into(out4, C(*out4))
-        V.qdelta_into(out4, *C(*[rnd.randint(-LIM, LIM) >> rnd.randint(0, 30) for _ in range(3)]))
+        QV.qmul_into(out4, C(*q), C(*q))
+        QV.qrenorm_into(out4, C(*out4))
+        QV.qdelta_into(out4, *C(*[rnd.randint(-LIM, LIM) >> rnd.randint(0, 30) for _ in range(3)]))
 
 
 def test_q28_functions_at_their_limits():

@@ -4,7 +4,7 @@ algorithms written with the shared.fx primitives (their form before the inlining
 inputs across the documented ranges and at the extremes."""
 import random
 
-from shared import fx, fx_quat28 as Q, fx_vec as V
+from shared import fx, fx_quat28 as Q, fx_vec as V, fx_quat as QV
 from shared.fx import ONE_Q14, ONE_Q28, div, isqrt, rshift
 
 
@@ -102,7 +102,7 @@ def test_unit_norm_and_normalize_equal_the_primitive_form():
         assert V.norm3(*v) == r
     for v in [_vec(rng, 1 << rng.randint(1, 30) - 1, 4) for _ in range(500)]:
         out = [0, 0, 0, 0]
-        r = V.qnormalize_into(out, v)
+        r = QV.qnormalize_into(out, v)
         o, rr = ref_unit(v, 4)
         if rr == 0:
             o[0] = ONE_Q14
@@ -116,9 +116,9 @@ def test_qmatrix_and_rotations_equal_the_primitive_form():
         n = V.norm3(q[0], q[1], q[2])
         if n == 0 and q[3] == 0:
             continue
-        V.qnormalize_into(q, q)
+        QV.qnormalize_into(q, q)
         m = [0] * 9
-        V.qmatrix_into(m, q)
+        QV.qmatrix_into(m, q)
         assert m == ref_qmatrix(q)
         v = _vec(rng, 32767, 3)
         out = [0, 0, 0]
@@ -157,9 +157,9 @@ def test_mrotate_wide_equals_three_fx_mul_per_row():
         q = _vec(rng, 16384, 4)
         if not any(q):
             continue
-        V.qnormalize_into(q, q)
+        QV.qnormalize_into(q, q)
         m = [0] * 9
-        V.qmatrix_into(m, q)
+        QV.qmatrix_into(m, q)
         lim = rng.choice((1, 300, 32767, 32768, 1 << 20, 1 << 28))
         v = _vec(rng, lim, 3)
         if rng.random() < 0.1:

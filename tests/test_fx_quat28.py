@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from shared import fx_quat28 as Q, fx_vec as V
+from shared import fx_quat28 as Q, fx_vec as V, fx_quat as QV
 
 ONE = 1 << 28
 rng = np.random.default_rng(28)
@@ -55,9 +55,9 @@ def test_constant_rate_is_integrated_far_better_than_in_q14():
     q14 = [16384, 0, 0, 0]
     d = [0] * 4
     for _ in range(100):
-        V.qdelta_into(d, 0, 0, step)
-        V.qmul_into(q14, q14, d)
-        V.qrenorm_into(q14, q14)
+        QV.qdelta_into(d, 0, 0, step)
+        QV.qmul_into(q14, q14, d)
+        QV.qrenorm_into(q14, q14)
     err14 = abs(2 * math.atan2(q14[3], q14[0]) - step / 2 ** 30 * 100)
     assert err28 < 1e-6 and err14 > 100 * err28, (err28, err14)
 
@@ -74,8 +74,8 @@ def test_slow_rotation_survives():
     q14 = [16384, 0, 0, 0]
     d = [0] * 4
     for _ in range(100):
-        V.qdelta_into(d, step, 0, 0)
-        V.qmul_into(q14, q14, d)
+        QV.qdelta_into(d, step, 0, 0)
+        QV.qmul_into(q14, q14, d)
     assert q14 == [16384, 0, 0, 0]  # Q14 loses it entirely
 
 

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from shared import fx_vec as V
+from shared import fx_vec as V, fx_quat as QV
 
 rng = np.random.default_rng(11)
 LIM = 2 ** 30 - 1
@@ -75,14 +75,14 @@ def test_qnormalize_bounds_and_zero():
     for _ in range(4000):
         q = rand_ints(4)
         out = [0] * 4
-        V.qnormalize_into(out, q)
+        QV.qnormalize_into(out, q)
         nq = math.sqrt(sum(c * c for c in q))
         if nq:
             small = max(abs(c) for c in q) < 32768
             worst[small] = max(worst[small], max(abs(out[k] - q[k] / nq * 16384) for k in range(4)))
     assert worst[True] <= 1.05 and worst[False] <= 1.5, worst
     out = [1, 2, 3, 4]
-    assert V.qnormalize_into(out, [0, 0, 0, 0]) == 0 and out == [16384, 0, 0, 0]
+    assert QV.qnormalize_into(out, [0, 0, 0, 0]) == 0 and out == [16384, 0, 0, 0]
 
 
 def test_qrenorm_near_unit():
@@ -91,14 +91,14 @@ def test_qrenorm_near_unit():
         s = 1 + rng.uniform(-2 ** -10, 2 ** -10)
         q = q14(rand_unit_q() * math.sqrt(s))
         out = [0] * 4
-        V.qrenorm_into(out, q)
+        QV.qrenorm_into(out, q)
         nq = math.sqrt(sum(c * c for c in q))
         worst = max(worst, max(abs(out[k] - q[k] / nq * 16384) for k in range(4)))
     assert worst <= 1.0, worst
     # far from unit: clamped step, still moves toward 1
     q = [20000, 0, 0, 0]
     out = [0] * 4
-    V.qrenorm_into(out, q)
+    QV.qrenorm_into(out, q)
     assert 16384 < out[0] < 20000
 
 
@@ -108,17 +108,17 @@ def test_qmul_one_rounding_and_identities():
         p = q14(rand_unit_q())
         q = q14(rand_unit_q())
         out = [0] * 4
-        V.qmul_into(out, p, q)
+        QV.qmul_into(out, p, q)
         ref = hamilton(p, q)
         worst = max(worst, max(abs(out[k] - ref[k] / 16384) for k in range(4)))
         c = [0] * 4
-        V.qconj_into(c, p)
-        V.qmul_into(c, p, c)  # aliasing out with an input; p * conj(p) = |p|^2
+        QV.qconj_into(c, p)
+        QV.qmul_into(c, p, c)  # aliasing out with an input; p * conj(p) = |p|^2
         assert abs(c[0] - sum(x * x for x in p) / 16384) <= 0.5 and max(map(abs, c[1:])) <= 1
     assert worst <= 0.5, worst
     ident = [16384, 0, 0, 0]
     out = [0] * 4
-    V.qmul_into(out, ident, p)
+    QV.qmul_into(out, ident, p)
     assert out == p
 
 
@@ -129,13 +129,13 @@ def test_rotation_bounds():
     for _ in range(3000):
         q = q14(rand_unit_q())
         Rq = R(np.array(q) / 16384)
-        V.qmatrix_into(m, q)
+        QV.qmatrix_into(m, q)
         worst_m = max(worst_m, np.abs(np.array(m).reshape(3, 3) - Rq * 16384).max())
         v = [int(x) for x in rng.integers(-32767, 32768, 3)]
         slack = 0.5 * sum(abs(x) for x in v) / 16384  # matrix elements' own rounding
-        V.qrotate_into(out, q, v)
+        QV.qrotate_into(out, q, v)
         worst_r = max(worst_r, np.abs(np.array(out) - Rq @ v).max() - slack)
-        V.qrotate_inv_into(out, q, v)
+        QV.qrotate_inv_into(out, q, v)
         worst_t = max(worst_t, np.abs(np.array(out) - Rq.T @ v).max() - slack)
         vw = [int(x) for x in rng.integers(-2 ** 28, 2 ** 28 + 1, 3)]
         V.mrotate_wide_into(out, m, vw)
@@ -150,15 +150,15 @@ def test_rotation_physics():
     h = int(round(16384 / math.sqrt(2)))
     q = [h, h, 0, 0]
     out = [0] * 3
-    V.qrotate_into(out, q, [0, 1000, 0])
+    QV.qrotate_into(out, q, [0, 1000, 0])
     assert out == [0, 0, 1000]
-    V.qrotate_inv_into(out, q, [0, 0, 1000])
+    QV.qrotate_inv_into(out, q, [0, 0, 1000])
     assert out == [0, 1000, 0]
     # the rotation keeps lengths of int16 vectors to 1e-4
     for _ in range(500):
         qq = q14(rand_unit_q())
         v = [int(x) for x in rng.integers(-32767, 32768, 3)]
-        V.qrotate_into(out, qq, v)
+        QV.qrotate_into(out, qq, v)
         assert abs(np.linalg.norm(out) - np.linalg.norm(v)) <= 2 + 2.5e-4 * np.linalg.norm(v)
 
 
@@ -170,13 +170,13 @@ def test_qdelta_matches_exp_map():
             th = np.linalg.norm(t)
             ref = [math.cos(th / 2)] + list(t / th * math.sin(th / 2))
             out = [0] * 4
-            V.qdelta_into(out, *[int(round(c * 2 ** 30)) for c in t])
+            QV.qdelta_into(out, *[int(round(c * 2 ** 30)) for c in t])
             worst = max(worst, max(abs(out[k] - ref[k] * 16384) for k in range(4)))
     assert worst <= 1.0, worst
     out = [0] * 4
-    V.qdelta_into(out, 0, 0, 0)
+    QV.qdelta_into(out, 0, 0, 0)
     assert out == [16384, 0, 0, 0]
-    V.qdelta_into(out, LIM, -LIM, LIM)  # saturated at 0.5 rad per axis
+    QV.qdelta_into(out, LIM, -LIM, LIM)  # saturated at 0.5 rad per axis
     th = math.sqrt(3) * 0.5
     assert abs(out[0] - math.cos(th / 2) * 16384) <= 1
     assert abs(out[1] - 0.5 / th * math.sin(th / 2) * 16384) <= 1 and out[2] == -out[1]
@@ -188,9 +188,9 @@ def test_integrating_a_constant_rate_reaches_the_right_angle():
     d = [0] * 4
     step = int(round(0.01 * 2 ** 30))
     for _ in range(100):
-        V.qdelta_into(d, 0, 0, step)
-        V.qmul_into(q, q, d)
-        V.qrenorm_into(q, q)
+        QV.qdelta_into(d, 0, 0, step)
+        QV.qmul_into(q, q, d)
+        QV.qrenorm_into(q, q)
     angle = 2 * math.atan2(q[3], q[0])
     # Q14 keeps the half-angle step (0.005 rad = 81.92 LSB) to 0.5 LSB: up to 6.1e-5 rad
     # of angle per step, systematic for a constant rate (measured 1.9e-3 rad here)

@@ -8,7 +8,7 @@ import pytest
 
 CODE = r"""
 import gc
-from shared import fx, fx_quat28 as Q, fx_trig as T, fx_vec as V
+from shared import fx, fx_quat28 as Q, fx_trig as T, fx_vec as V, fx_quat as QV
 L = fx.SMALL_MAX
 q = [16384, 0, 0, 0]
 p = [11585, 11585, 0, 0]
@@ -20,7 +20,7 @@ vw = [1 << 28, -(1 << 28), 1 << 28]
 big = [L, -L, L, 5]
 q28 = [1 << 28, 0, 0, 0]
 p28 = [1 << 27, -(1 << 27), 1 << 27, 1 << 27]
-V.qmatrix_into(m, p)
+QV.qmatrix_into(m, p)
 
 CASES = [
     ('mul', lambda: fx.mul(L, -L, 30) ^ fx.mul(L, L, 15) ^ fx.mul(12345, 678, 0)),
@@ -38,17 +38,17 @@ CASES = [
     ('rad_q30_to_turn16', lambda: T.rad_q30_to_turn16(-L)),
     ('norm3', lambda: V.norm3(L, L, -L) ^ V.norm3(3, 4, 0)),
     ('normalize3_into', lambda: V.normalize3_into(o3, big) ^ V.normalize3_into(o3, v)),
-    ('qnormalize_into', lambda: V.qnormalize_into(o4, big)),
-    ('qrenorm_into', lambda: V.qrenorm_into(o4, p)),
-    ('qmul_into', lambda: V.qmul_into(o4, p, p)),
-    ('qconj_into', lambda: V.qconj_into(o4, p)),
-    ('qmatrix_into', lambda: V.qmatrix_into(m, p)),
+    ('qnormalize_into', lambda: QV.qnormalize_into(o4, big)),
+    ('qrenorm_into', lambda: QV.qrenorm_into(o4, p)),
+    ('qmul_into', lambda: QV.qmul_into(o4, p, p)),
+    ('qconj_into', lambda: QV.qconj_into(o4, p)),
+    ('qmatrix_into', lambda: QV.qmatrix_into(m, p)),
     ('mrotate_into', lambda: V.mrotate_into(o3, m, v)),
     ('mrotate_t_into', lambda: V.mrotate_t_into(o3, m, v)),
     ('mrotate_wide_into', lambda: V.mrotate_wide_into(o3, m, vw)),
-    ('qrotate_into', lambda: V.qrotate_into(o3, p, v)),
-    ('qrotate_inv_into', lambda: V.qrotate_inv_into(o3, p, v)),
-    ('qdelta_into', lambda: V.qdelta_into(o4, L, -L, L)),
+    ('qrotate_into', lambda: QV.qrotate_into(o3, p, v)),
+    ('qrotate_inv_into', lambda: QV.qrotate_inv_into(o3, p, v)),
+    ('qdelta_into', lambda: QV.qdelta_into(o4, L, -L, L)),
     ('q28_mul_into', lambda: Q.q28_mul_into(o4, p28, p28)),
     ('q28_integrate_into', lambda: Q.q28_integrate_into(o4, p28, L, -L, 12345)),
     ('q28_renorm_into', lambda: Q.q28_renorm_into(o4, p28)),
@@ -68,12 +68,12 @@ def mixed(n):
     acc = 0
     for i in range(n):
         acc ^= fx.mul(L, i, 30) ^ fx.div(i + 1, 7, 14) ^ T.sin14(i * 997) ^ T.atan2_turn16(i, 3 - i)
-        V.qdelta_into(o4, i << 16, -i << 12, 12345)
-        V.qmul_into(q, q, o4)
-        V.qrenorm_into(q, q)
+        QV.qdelta_into(o4, i << 16, -i << 12, 12345)
+        QV.qmul_into(q, q, o4)
+        QV.qrenorm_into(q, q)
         Q.q28_integrate_into(q28, q28, i << 10, 77, -i)
         Q.q28_renorm_into(q28, q28)
-        V.qmatrix_into(m, q)
+        QV.qmatrix_into(m, q)
         V.mrotate_into(o3, m, v)
         acc ^= V.normalize3_into(o3, o3)
     return acc

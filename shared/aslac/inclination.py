@@ -12,7 +12,8 @@ allocation.
 from shared.compat import const
 from shared.fx import div, mul
 from shared.fx_quat28 import q28_mul_into, q28_normalize_into, q28_renorm_into, q28_to_q14_into
-from shared.fx_vec import mrotate_wide_into, norm3, qmatrix_into
+from shared.fx_quat import qmatrix_into
+from shared.fx_vec import mrotate_wide_into, norm3
 
 _ONE28 = const(0x10000000)
 _LP_MAX = const(0xFFFFFFF)        # low-pass output saturates at 2^28 - 1 (Q12 counts)

@@ -26,7 +26,8 @@ from shared.fx_quat28 import q28_integrate_into, q28_mul_into, q28_renorm_into, 
 from shared.aslac.heading import mag_update, wrap_t28
 from shared.aslac.inclination import init_mean, lowpass, tilt_correct
 from shared.fx_trig import cos14, sin14
-from shared.fx_vec import mrotate_into, norm3, qmatrix_into
+from shared.fx_quat import qmatrix_into
+from shared.fx_vec import mrotate_into, norm3
 
 ACC_REJECTED = const(1)
 MAG_REJECTED = const(2)

@@ -6,7 +6,7 @@ results into a 24-bit checksum (small ints only). The expected sums live in
 fx_sweeps.json, written by tests/make_fx_vectors.py from the CPython run."""
 import json
 
-from shared import fx, fx_quat28, fx_trig, fx_vec
+from shared import fx, fx_quat, fx_quat28, fx_trig, fx_vec
 
 LIM = fx.SMALL_MAX
 GRID = (0, 1, 2, 3, 7, 100, 0x7FFF, 0x8000, 0x8001, 46340, 99991, 1 << 20, 12345678,
@@ -71,7 +71,7 @@ def sweep_vectors():
             h = _fold(h, fx_vec.normalize3_into(out3, v))
             for c in out3:
                 h = _fold(h, c)
-            fx_vec.qdelta_into(out4, v[0], v[1], v[2])
+            fx_quat.qdelta_into(out4, v[0], v[1], v[2])
             for c in out4:
                 h = _fold(h, c)
             fx_quat28.q28_integrate_into(q28, q28, v[0] >> 8, v[1] >> 8, v[2] >> 8)

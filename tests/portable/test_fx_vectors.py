@@ -4,7 +4,7 @@ fx_vectors.json (beside this file) is written by tests/make_fx_vectors.py; each 
 is [function, args, expected]. For an `_into` function expected is [out, return]."""
 import json
 
-from shared import fx, fx_quat28, fx_trig, fx_vec
+from shared import fx, fx_quat, fx_quat28, fx_trig, fx_vec
 
 SCALAR = {"mul": fx.mul, "mul_q14": fx.mul_q14, "div": fx.div, "recip": fx.recip,
           "rshift": fx.rshift, "lshift": fx.lshift, "sat16": fx.sat16, "wrap_add": fx.wrap_add,
@@ -12,12 +12,12 @@ SCALAR = {"mul": fx.mul, "mul_q14": fx.mul_q14, "div": fx.div, "recip": fx.recip
           "isqrt_round": fx.isqrt_round, "sqrt_q14": fx.sqrt_q14, "sin14": fx_trig.sin14,
           "cos14": fx_trig.cos14, "atan2_turn16": fx_trig.atan2_turn16,
           "rad_q30_to_turn16": fx_trig.rad_q30_to_turn16, "norm3": fx_vec.norm3}
-INTO = {"normalize3_into": fx_vec.normalize3_into, "qnormalize_into": fx_vec.qnormalize_into,
-        "qrenorm_into": fx_vec.qrenorm_into, "qmul_into": fx_vec.qmul_into,
-        "qconj_into": fx_vec.qconj_into, "qmatrix_into": fx_vec.qmatrix_into,
+INTO = {"normalize3_into": fx_vec.normalize3_into, "qnormalize_into": fx_quat.qnormalize_into,
+        "qrenorm_into": fx_quat.qrenorm_into, "qmul_into": fx_quat.qmul_into,
+        "qconj_into": fx_quat.qconj_into, "qmatrix_into": fx_quat.qmatrix_into,
         "mrotate_into": fx_vec.mrotate_into, "mrotate_t_into": fx_vec.mrotate_t_into,
-        "mrotate_wide_into": fx_vec.mrotate_wide_into, "qrotate_into": fx_vec.qrotate_into,
-        "qrotate_inv_into": fx_vec.qrotate_inv_into, "qdelta_into": fx_vec.qdelta_into,
+        "mrotate_wide_into": fx_vec.mrotate_wide_into, "qrotate_into": fx_quat.qrotate_into,
+        "qrotate_inv_into": fx_quat.qrotate_inv_into, "qdelta_into": fx_quat.qdelta_into,
         "q28_mul_into": fx_quat28.q28_mul_into, "q28_integrate_into": fx_quat28.q28_integrate_into,
         "q28_renorm_into": fx_quat28.q28_renorm_into, "q28_normalize_into": fx_quat28.q28_normalize_into,
         "q28_to_q14_into": fx_quat28.q28_to_q14_into, "q28_from_q14_into": fx_quat28.q28_from_q14_into}

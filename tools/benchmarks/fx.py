@@ -10,7 +10,7 @@ from tools import mpvm
 
 CODE = r"""
 import time
-from shared import fx, fx_quat28 as Q, fx_trig as T, fx_vec as V
+from shared import fx, fx_quat28 as Q, fx_trig as T, fx_vec as V, fx_quat as QV
 L = fx.SMALL_MAX
 o3 = [0, 0, 0]
 o4 = [0, 0, 0, 0]
@@ -18,7 +18,7 @@ m = [0] * 9
 p = [11585, 11585, 0, 0]
 p28 = [1 << 27, -(1 << 27), 1 << 27, 1 << 27]
 v = [1234, -5678, 9000]
-V.qmatrix_into(m, p)
+QV.qmatrix_into(m, p)
 CASES = [
     ('empty', lambda: None),
     ('mul_small', lambda: fx.mul(1234, -5678, 14)),
@@ -28,10 +28,10 @@ CASES = [
     ('sin14', lambda: T.sin14(12345)),
     ('atan2_turn16', lambda: T.atan2_turn16(-12345, 6789)),
     ('normalize3_into', lambda: V.normalize3_into(o3, v)),
-    ('qmul_into', lambda: V.qmul_into(o4, p, p)),
-    ('qrenorm_into', lambda: V.qrenorm_into(o4, p)),
-    ('qdelta_into', lambda: V.qdelta_into(o4, 1234567, -7654321, 3456789)),
-    ('qrotate_into', lambda: V.qrotate_into(o3, p, v)),
+    ('qmul_into', lambda: QV.qmul_into(o4, p, p)),
+    ('qrenorm_into', lambda: QV.qrenorm_into(o4, p)),
+    ('qdelta_into', lambda: QV.qdelta_into(o4, 1234567, -7654321, 3456789)),
+    ('qrotate_into', lambda: QV.qrotate_into(o3, p, v)),
     ('mrotate_into', lambda: V.mrotate_into(o3, m, v)),
     ('q28_mul_into', lambda: Q.q28_mul_into(o4, p28, p28)),
     ('q28_integrate_into', lambda: Q.q28_integrate_into(o4, p28, 1234567, -7654321, 3456789)),
