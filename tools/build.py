@@ -27,10 +27,10 @@ from tools import mpy
 ROOT = mpy.ROOT
 # board -> mpy-cross arch (None: sources, no mpy-cross)
 BOARD_ARCH = {"pico2w": "armv7emsp", "rp2040": "armv6m", "esp32s3": "xtensawin", "circuitpython": None}
-HOT = ("shared/fx.py", "shared/fx_vec.py", "shared/fx_trig.py", "shared/fx_quat28.py",
+HOT = ("shared/fx.py", "shared/fx_vec.py", "shared/fx_quat.py", "shared/fx_trig.py", "shared/fx_quat28.py",
        "shared/aslac/*.py", "shared/protocol/encoder.py", "shared/protocol/crc.py",
        "shared/protocol/cobs.py", "firmware/sampler.py", "firmware/drivers/lsm6dsox.py",
-       "firmware/runtime/sensors.py")
+       "firmware/runtime/sensors.py", "firmware/fsr_plausible.py", "firmware/imu_plausible.py")
 VIRTUAL_ONLY = ("firmware/runtime/virtual_board.py", "firmware/main.py", "firmware/cp_boot.py")
 
 
