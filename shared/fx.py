@@ -31,8 +31,8 @@ Float appears only in `to_fixed` / `to_float`, for the host side and tests. Ever
 else is integer-only and allocation-free (returns one small int).
 
 Input ranges are stated per function; "any" means any int in ±SMALL_MAX. Q14 vectors
-and quaternions are in `shared.fx_vec`, Q28 quaternions for gyro integration in
-`shared.fx_quat28`, trigonometry in `shared.fx_trig`. Where bounds are known, inline
+and matrices are in `shared.fx_vec`, Q14 quaternions in `shared.fx_quat`, Q28 quaternions
+for gyro integration in `shared.fx_quat28`, trigonometry in `shared.fx_trig`. Where bounds are known, inline
 ``(p >> (n-1)) + 1 >> 1`` style rounding is cheaper than a call (a MicroPython call
 costs more than the arithmetic); tests/test_fx_bounds.py covers the inlined forms in
 these modules, code elsewhere must state its own bounds.

@@ -5,7 +5,7 @@ than ~0.35 deg/s rounds away every step and a constant rate gains up to 0.5 LSB 
 systematic error per step (shared.fx_quat.qdelta_into). In Q28 (1.0 = 2^28, LSB
 3.7e-9) one gyro count of an LSM6DSOX at 2000 deg/s over 10 ms (1.2e-5 rad) is 3300
 LSB. Keep the filter state here and take a Q14 copy (`q28_to_q14_into`) for
-rotating vectors with shared.fx_vec.
+rotating vectors with shared.fx_quat / shared.fx_vec.
 
 Products of two Q28 numbers would need 56 bits, so each operand is split into a Q14
 high part h = round(a / 2^14) and a balanced low part l = a - h*2^14 (|l| <= 2^13):
@@ -227,7 +227,7 @@ def q28_normalize_into(out, q):
 
 
 def q28_to_q14_into(out, q):
-    """out = q rounded to Q14 (for shared.fx_vec rotations)."""
+    """out = q rounded to Q14 (for shared.fx_quat / shared.fx_vec rotations)."""
     a = q[0]  # rshift(a, 14) inlined
     out[0] = ((a >> 13) + 1) >> 1 if a >= 0 else -((((-a) >> 13) + 1) >> 1)
     a = q[1]
