@@ -6,9 +6,11 @@ from a still one, sample by sample.
                              # fresh: HEALTH bits of the chips that delivered this instant
     chk.frozen               # HEALTH IMU bits of the chips that repeat themselves
 
-A real LSM6DSOX never repeats all six axes exactly: at rest its noise is several counts RMS on
-every axis (gyro ~3.8 mdps/sqrt(Hz) at 2000 dps full scale is 1-2 counts per sample at 100 Hz,
-accelerometer ~70 ug/sqrt(Hz) at +-16 g about 1 count), so 6 axes identical for FROZEN_S is
+A real LSM6DSOX never repeats all six axes exactly for long: at rest its accelerometer noise
+(~70-80 ug/sqrt(Hz)) is about 1 count RMS per axis at +-16 g and 100 Hz (0.488 mg per count), so
+each axis repeats its last count only about a third to half of the time (the gyro, 3.8
+mdps/sqrt(Hz) against 70 mdps per count at 2000 dps, repeats more often); three accelerometer
+axes unchanged for 25 samples in a row has a chance below 1e-20. 6 axes identical for FROZEN_S is
 a chip that stopped converting, whatever the wearer does. The flag clears at the first reading
 that differs. The runtime clears the chip's health bit while it is flagged (status shows it, an
 event says so) and re-initialises it at the next retry. A saturated axis (+-32767/-32768) is
