@@ -82,7 +82,7 @@ def q28_integrate_into(out, q, tx, ty, tz):
     out = q + q * (exp - 1), so the small increment is formed at full resolution.
     Renormalise (q28_renorm_into) every step or every few steps."""
     # inlined (same results as the shared.fx calls they replace, tests/test_fx_inline.py):
-    # _sat29; mul(t, t, 30) as h^2 + (h l + (l^2 >> 16) + 2^13) >> 14 with |t| = h 2^15 + l
+    # fx_quat._sat29; mul(t, t, 30) as h^2 + (h l + (l^2 >> 16) + 2^13) >> 14 with |t| = h 2^15 + l
     # (the rounding half 2^29 of t^2 / 2^30 folded into the l^2 term); div(a, b, 0) of a >= 0
     # by an even constant b as (a + b / 2) // b
     if tx > 0x20000000:
@@ -244,11 +244,3 @@ def q28_from_q14_into(out, q):
     out[1] = q[1] << 14
     out[2] = q[2] << 14
     out[3] = q[3] << 14
-
-
-def _sat29(t):
-    if t > 0x20000000:
-        return 0x20000000
-    if t < -0x20000000:
-        return -0x20000000
-    return t
