@@ -1,13 +1,10 @@
 """The drivers and the fakes inside the real MicroPython VM: the three IMUs' FIFOs give back the
 recording's counts exactly, LSM6DSOX.read_fifo and the sampler's poll()/next() allocate nothing
 (they run under heap_lock), and the magnetometer and FSR readings match."""
-import os
-
 import numpy as np
 
 from tests.drivers_common import imu_columns, walk_expected, walk_source
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 VM_CODE = """
 from array import array
@@ -69,7 +66,7 @@ print('TS0', ts[1][0], ts[1][1], ts[1][len(ts[1]) - 1])
 
 def test_drivers_in_micropython_match_the_recording(vm):
     src = walk_source()
-    mounts = vm.DEFAULT_MOUNTS + (("/lib/fakechips", os.path.join(ROOT, "host", "fakechips")),)
+    mounts = vm.DEFAULT_MOUNTS + (vm.FAKECHIPS_MOUNT,)
     res = vm.run(VM_CODE, mounts=mounts, inputs={"/src.bin": src.to_bytes()}, outputs=["/out.bin"],
                  heapsize=4 * 1024 * 1024, timeout=300).check()
     lines = dict(line.split(" ", 1) for line in res.stdout.splitlines() if " " in line)
@@ -143,7 +140,7 @@ print('SKEW', min(skew), max(skew))
 
 def test_sampler_in_micropython_pairs_every_row(vm):
     src = walk_source()
-    mounts = vm.DEFAULT_MOUNTS + (("/lib/fakechips", os.path.join(ROOT, "host", "fakechips")),)
+    mounts = vm.DEFAULT_MOUNTS + (vm.FAKECHIPS_MOUNT,)
     res = vm.run(SAMPLER_CODE, mounts=mounts, inputs={"/src.bin": src.to_bytes()}, outputs=["/out.bin"],
                  heapsize=4 * 1024 * 1024, timeout=300).check()
     lines = dict(line.split(" ", 1) for line in res.stdout.splitlines() if " " in line)

@@ -27,15 +27,12 @@ estimate is the reference). The wrong WHO_AM_I at boot needs its own boot: a sec
 session (test_vm_wrong_chip_at_boot_is_flagged_and_the_rest_runs).
 """
 import functools
-import os
 
 import numpy as np
 
 from shared.protocol import EVENT, HEALTH, QUALITY, decode_all
 from tests.firmware_common import _config_json, make_device, run_for, walk
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-FAKES = ("/lib/fakechips", os.path.join(ROOT, "host", "fakechips"))   # the fake chips in the VM
 STAND_S, WALK_S = 3.0, 20.0
 END_S = 22.9
 IMU = HEALTH.pelvis_imu | HEALTH.thigh_imu | HEALTH.shank_imu
@@ -103,7 +100,7 @@ def _vm_run():
             .replace("SAT1_US", str(int(SAT[1] * 1e6))).replace("STUCK", repr(STUCK_S))
             .replace("OPEN", repr(OPEN_S)).replace("FRZ0_US", str(int(FROZEN[0] * 1e6)))
             .replace("FRZ1_US", str(int(FROZEN[1] * 1e6))))
-    mounts = mpvm.DEFAULT_MOUNTS + (FAKES,)
+    mounts = mpvm.DEFAULT_MOUNTS + (mpvm.FAKECHIPS_MOUNT,)
     res = mpvm.run(code, mounts=mounts, outputs=["/out.bin"],
                    inputs={"/src.bin": src.to_bytes(),
                            "/config.json": _config_json(STAND_S, WALK_S, True).encode()},
@@ -257,7 +254,7 @@ def test_vm_wrong_chip_at_boot_is_flagged_and_the_rest_runs(vm):
     # an LSM6DS3 (WHO_AM_I 0x69) where the shank's LSM6DSOX (0x6C) should be: refused at boot,
     # its bit clear in status, the other sensors and the 50 Hz state stream run on
     _, src = walk(STAND_S, 2.0)
-    mounts = vm.DEFAULT_MOUNTS + (FAKES,)
+    mounts = vm.DEFAULT_MOUNTS + (vm.FAKECHIPS_MOUNT,)
     res = vm.run(WRONG_CHIP_CODE, mounts=mounts, outputs=["/out.bin"],
                  inputs={"/src.bin": src.to_bytes(),
                          "/config.json": _config_json(STAND_S, 2.0, True).encode()},

@@ -10,7 +10,6 @@ from host.engines import fixed
 from shared.protocol import decode_all
 from tests.firmware_common import _config_json, aslac_states, walk
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # After the 3 s static start. The 60 s walk takes ~60-130 s of VM time on a shared
 # 2-core machine, over the suite's budget: CI runs 30 s, ASLAC_VM_SECONDS=60 runs the full walk.
 WALK_S = float(os.environ.get("ASLAC_VM_SECONDS", "30")) - 3.0
@@ -41,7 +40,7 @@ open('/out.bin', 'wb').write(link.captured())
 def test_walk_in_micropython(vm):
     rec, src = walk(3.0, WALK_S)
     cfg = _config_json(3.0, WALK_S, True)
-    mounts = vm.DEFAULT_MOUNTS + (("/lib/fakechips", os.path.join(ROOT, "host", "fakechips")),)
+    mounts = vm.DEFAULT_MOUNTS + (vm.FAKECHIPS_MOUNT,)
     res = vm.run(VM_CODE, mounts=mounts, inputs={"/src.bin": src.to_bytes(), "/config.json": cfg.encode()},
                  outputs=["/out.bin"], heapsize=8 * 1024 * 1024, timeout=600).check()
     out = dict(zip(*[iter(res.stdout.split())] * 2))

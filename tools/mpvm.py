@@ -33,6 +33,7 @@ VM_PACKAGE = os.path.join(VM_DIR, "node_modules", "@micropython",
                           "micropython-webassembly-pyscript", "micropython.mjs")
 DEFAULT_MOUNTS = (("/lib/shared", os.path.join(ROOT, "shared")),
                   ("/lib/firmware", os.path.join(ROOT, "firmware")))
+FAKECHIPS_MOUNT = ("/lib/fakechips", os.path.join(ROOT, "host", "fakechips"))  # register-level fakes
 HEAP_BYTES = 1024 * 1024  # about what an RP2040 gives a MicroPython program
 
 PRELUDE = """\

@@ -33,7 +33,7 @@ import threading
 import time
 
 from host.ptyport import PtyPort
-from tools.virtual_device_mp import (FAKECHIPS_MOUNT, STEP_US, TAIL_US, Replay,  # noqa: F401
+from tools.virtual_device_mp import (STEP_US, TAIL_US, Replay,  # noqa: F401
                                      command_frames, run_micropython)
 
 

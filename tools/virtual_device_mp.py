@@ -8,12 +8,9 @@ builds the same Device as the CPython engine (firmware.runtime.virtual_board), r
 whole recording with scripted commands, and hands back every byte it sent.
 """
 import json
-import os
 import threading
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-FAKECHIPS_MOUNT = ("/lib/fakechips", os.path.join(ROOT, "host", "fakechips"))
 STEP_US = 1000          # simulated time between loop passes (ADS1115 conversions take 1.16 ms)
 TAIL_US = 20000         # run past the last row so its sample is drained
 
@@ -59,7 +56,7 @@ def run_micropython(rec, source, seconds=None, raw=False, commands=(), config=No
     for at_s, name, args in sorted(commands, key=lambda c: c[0]):
         cmds.append([t0 + int(at_s * 1e6), list(command_frames([(name, args)])[0])])
     plan = {"commands": cmds, "end_us": end, "step_us": step_us}
-    res = mpvm.run(VM_CODE, mounts=mpvm.DEFAULT_MOUNTS + (FAKECHIPS_MOUNT,),
+    res = mpvm.run(VM_CODE, mounts=mpvm.DEFAULT_MOUNTS + (mpvm.FAKECHIPS_MOUNT,),
                    inputs={"/src.bin": source.to_bytes(), "/config.json": json.dumps(cfg).encode(),
                            "/plan.json": json.dumps(plan).encode()},
                    outputs=["/out.bin"], heapsize=8 * 1024 * 1024, timeout=timeout)

@@ -7,10 +7,8 @@ runtime_vm_ms_per_sample          the same loop in the MicroPython VM (WebAssemb
 runtime_vm_heap_bytes_per_sample  gc.mem_alloc() growth per call of the per-sample path
                                   (Device._on_sample: filter step, raw + state encode, link write)
 """
-import os
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 _VM_CACHE = {}
 
 
@@ -59,7 +57,7 @@ def _vm(quick):
     from tools import mpvm
     walk_s = 2.0 if quick else 17.0
     _, src = _walk(walk_s)
-    mounts = mpvm.DEFAULT_MOUNTS + (("/lib/fakechips", os.path.join(ROOT, "host", "fakechips")),)
+    mounts = mpvm.DEFAULT_MOUNTS + (mpvm.FAKECHIPS_MOUNT,)
     res = mpvm.run(VM_CODE, mounts=mounts, inputs={"/src.bin": src.to_bytes(),
                                                   "/config.json": _config_json(3.0, walk_s, True).encode()},
                    heapsize=8 * 1024 * 1024).check()

@@ -39,7 +39,6 @@ soak_fixed_24h_max_state_frac      largest |int| anywhere in the fixed-point fil
 import os
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 _CACHE = {}
 _STAND_S, _WALK_S = 3.0, 60.0
 
@@ -150,7 +149,7 @@ def _soak(quick):
     cfg = _config_json(_STAND_S, _WALK_S, False)
     loop_from = src.first_after(src.t_us[0] + int(_STAND_S * 1e6))
     code = VM_CODE.replace("LOOP_FROM", str(loop_from)).replace("MINUTES", str(minutes))
-    mounts = mpvm.DEFAULT_MOUNTS + (("/lib/fakechips", os.path.join(ROOT, "host", "fakechips")),)
+    mounts = mpvm.DEFAULT_MOUNTS + (mpvm.FAKECHIPS_MOUNT,)
     res = mpvm.run(code, mounts=mounts, inputs={"/src.bin": src.to_bytes(), "/config.json": cfg.encode()},
                    heapsize=8 * 1024 * 1024, timeout=4 * 3600, echo=sys.stderr,
                    repeat=(MINUTE_CODE, minutes)).check()
