@@ -257,8 +257,8 @@ class _LoopSource:
 
 def _cpython_soak(quick):
     """(objects, allocated blocks) after gc.collect() each minute: the same soak in CPython, with
-    the same in-loop stream decoder on the link as the VM's (gc.collect() frees garbage inside a
-    run there only between runs, and MicroPython cannot list its objects)."""
+    the same in-loop stream decoder on the link as the VM's (the retention figure the VM cannot
+    give: MicroPython cannot list its objects)."""
     if ("cpy", quick) in _CACHE:
         return _CACHE[("cpy", quick)]
     import gc
