@@ -102,3 +102,21 @@ def test_ctrl_c_exits_130(recording, monkeypatch, capsys):
     monkeypatch.setitem(process.ENGINES, "float", interrupted)
     assert process.main([csv_path, "--out", str(d / "y.csv")]) == 130
     assert "interrupted" in capsys.readouterr().err
+
+
+def test_cli_error_state_float_and_refused_by_the_board_engines(recording):
+    csv_path, rec, d = recording
+    out = str(d / "out_es.csv")
+    p = _run([csv_path, "--out", out, "--engine", "float", "--error-state", "--smooth", "--quiet"])
+    assert p.returncode == 0, p.stderr
+    q = subprocess.run([sys.executable, "-m", "host.evaluate", out, str(d / "walk.truth.csv"),
+                        "--json"], cwd=ROOT, capture_output=True, text=True)
+    assert q.returncode == 0, q.stderr
+    import json
+    r = json.loads(q.stdout.splitlines()[-1])
+    worst = max(r["vel_rms_along_mps"], r["vel_rms_lateral_mps"], r["vel_rms_vertical_mps"])
+    assert worst < 0.10, r                     # the walking target on this simulated walk
+    p = _run([csv_path, "--out", str(d / "no.csv"), "--engine", "fixed", "--error-state"])
+    assert p.returncode != 0
+    assert "error_state" in p.stderr, p.stderr
+    assert not os.path.exists(str(d / "no.csv"))

@@ -35,6 +35,8 @@ def pipeline_options(options=None):
         unsupported.append("bias_mode %r (only 'state' and the paper's 'window')" % po.bias_mode)
     if po.smooth:
         unsupported.append("smooth (the RTS smoother is offline-only)")
+    if getattr(po, "error_state", False):
+        unsupported.append("error_state (the 7-state attitude-error filter)")
     if po.wobble_weighting:
         unsupported.append("wobble_weighting")
     if po.sensor_delay_s:

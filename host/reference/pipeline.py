@@ -77,6 +77,10 @@ class PipelineOptions:
     bias_frame: "world" (the horizontal acceleration error is a world-frame state) or "pelvis"
       (held fixed in the pelvis heading frame and turned with the pelvis yaw: a pelvis tilt
       error d gives g*d along a pelvis axis, which flips sign in the world at a 180-deg turn).
+    error_state: beyond the paper: the velocity filter carries the pelvis attitude error and the
+      accelerometer offset along the pelvis z axis as states (host/reference/error_state.py,
+      7 states) instead of the per-axis acceleration error; bias_mode and bias_frame then do
+      not apply. error_state_params: its error_state.ErrorStateParams.
     filter / noise: velocity.FilterParams and kinematics.KinematicNoise.
     progress: optional callable(stage_name, fraction) for long recordings."""
 
@@ -86,7 +90,7 @@ class PipelineOptions:
                  moving_start_sigma_m_s=3.0, sensor_delay_s=0.0, gap_accel_m_s2=5.0,
                  mag_hard_iron=True, chain_reference="pelvis", pelvis_tau_acc_s=10.0,
                  bias_frame="world", still_fix_s=0.25, filter=None,
-                 noise=None, progress=None):
+                 noise=None, progress=None, error_state=False, error_state_params=None):
         self.bias_mode = bias_mode
         self.smooth = smooth
         self.chain_heading = chain_heading
@@ -110,6 +114,8 @@ class PipelineOptions:
         self.filter = filter
         self.noise = noise
         self.progress = progress
+        self.error_state = error_state
+        self.error_state_params = error_state_params
 
 
 # the paper's method; mag_hard_iron off as on the board, which applies its stored user
@@ -254,13 +260,22 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
     yaw = None
     if opts.bias_frame == "pelvis":
         yaw = np.arctan2(R_seg["pelvis"][:, 1, 1], R_seg["pelvis"][:, 0, 1])   # y-axis heading
-    log = velocity.run_filter(t, a, z, zvar, fix, fp, extra_var=extra_var, hold=hold, yaw=yaw)
+    if opts.error_state:
+        from host.reference import error_state
+        Rp = R_seg["pelvis"]
+        f_body = np.einsum("nji,nj->ni", Rp, f_world)
+        log = error_state.run_filter(t, a, z, zvar, fix, Rp, f_body, fp,
+                                     opts.error_state_params, extra_var=extra_var, hold=hold)
+        smooth_fn, sigma_fn = error_state.rts_smooth, error_state.sigma_v
+    else:
+        log = velocity.run_filter(t, a, z, zvar, fix, fp, extra_var=extra_var, hold=hold, yaw=yaw)
+        smooth_fn, sigma_fn = smoother.rts_smooth, velocity.sigma_v
     flags |= log.flags
     if opts.smooth:
         _note(opts, "smoother", 0.8)
-        v, sv = smoother.rts_smooth(log)
+        v, sv = smooth_fn(log)
     else:
-        v, sv = log.v, velocity.sigma_v(log)
+        v, sv = log.v, sigma_fn(log)
     # dead reckoning: time since the last applied fix
     fixed = (log.flags & velocity.FIX) != 0
     last = np.where(fixed, t, -np.inf)

@@ -18,6 +18,8 @@ Variant suffixes show each option's effect on the same recordings:
   _smooth      defaults + offline RTS smoother (--smooth)
   _pelvisbias  defaults with the acceleration-error state in the pelvis heading frame
                (--bias-frame pelvis: turned with the pelvis yaw, survives shuttle turns)
+  _errorstate  defaults with the 7-state velocity filter (--error-state: the pelvis attitude
+               error and vertical accelerometer offset as states, host/reference/error_state.py)
   _trueframes  defaults on the simulator's TRUE segment frames and TRUE contact (the recording's
                real gyro/accelerometer signals): what velocity/position (REF-B) reach when
                orientation, calibration and contact (REF-A) are perfect.
@@ -39,6 +41,7 @@ VARIANTS = {
     "delay": {"sensor_delay_s": 0.009},
     "smooth": {"smooth": True},
     "pelvisbias": {"bias_frame": "pelvis"},
+    "errorstate": {"error_state": True},
 }
 _CACHE = {}
 
