@@ -51,7 +51,8 @@ def _run(seconds=60.0, seed=1, phi=PHI, stride_s=0.7, flat_s=0.08, z_sigma=0.03)
     fix = (t < 3.0) | ((t % stride_s) < flat_s)              # a short foot flat per stride
     z = v + rng.normal(0.0, z_sigma, v.shape)
     zv = np.full(v.shape, z_sigma ** 2)
-    return t, a_eq1, z, zv, fix, R_est, f_true, v
+    f_world = np.einsum("nij,nj->ni", R_est, f_true)          # what eq. 1 rotates
+    return t, a_eq1, z, zv, fix, R_est, f_world, v
 
 
 def _rms(x):
@@ -99,7 +100,7 @@ def test_standing_still_stays_at_zero():
     n = len(t)
     rng = np.random.default_rng(3)
     R = np.tile(np.eye(3), (n, 1, 1))
-    f = np.tile([0.0, 0.0, G], (n, 1))
+    f = np.tile([0.0, 0.0, G], (n, 1))          # world specific force of a still pelvis
     a = rng.normal(0.0, 0.05, (n, 3))
     es = ES.run_filter(t, a, rng.normal(0, 0.01, (n, 3)), np.full((n, 3), 1e-4),
                        np.ones(n, bool), R, f)

@@ -11,9 +11,13 @@ braking step or a landing they do not, and the error they make turns with the pe
 with the specific force. Eq. 1 with the attitude error written out (R = R_true (I + [phi x])):
   a_true = R (I - [phi x]) (f_m - b) + g  ~=  a_eq1 + R [f_m x] phi - R b              (1')
 Across gravity the offset b is already in phi (the tilt filter put it there), so only its
-component along the pelvis z axis (roughly vertical) is a state of its own. State x = (v world
-m/s, phi pelvis-frame rad, b_z m/s^2):
-  v_k = v_{k-1} + (a_eq1 + R [f x] phi - R e_z b_z) dt        (eq. 2 with eq. 1')
+component along gravity is a state of its own, b_z, taken along the world vertical (the pelvis
+leans by less than ~15 deg). phi is held in the pelvis SENSOR frame, where it is constant (its
+prior and random walk are the same on every axis, so which body frame does not matter; the
+sensor frame is the one the board has). With R the pelvis sensor -> world and f_m its specific
+force, R [f_m x] = [f_w x] R (f_w = R f_m, what eq. 1 rotates anyway). State x = (v world m/s,
+phi sensor-frame rad, b_z m/s^2):
+  v_k = v_{k-1} + (a_eq1 + [f_w x] R phi - e_z b_z) dt        (eq. 2 with eq. 1')
   phi, b_z: random walks;  z = v + noise while the foot is flat (eq. 13)
 The coefficients R [f x] change with every stride, so the kinematic fixes (eq. 5) observe phi
 through the drift between them. The filter is linear in its state (no linearisation point), so
@@ -35,7 +39,7 @@ class ErrorStateParams:
       mount's heading against the leg chain (a strap-on mount is good to a few degrees).
     att_rw_rad_sqrt_s: random walk of that error (the orientation filter's own corrections and
       the gyro drift between them).
-    offset_rw_m_s2_sqrt_s: random walk of the accelerometer offset along the pelvis z axis.
+    offset_rw_m_s2_sqrt_s: random walk of the accelerometer offset along gravity.
     att_max_rad: clamp on the attitude estimate (a larger one means the fixes and the
       integration disagree for another reason), as FilterParams.bias_max_m_s2 for the offset."""
 
@@ -66,31 +70,31 @@ class ErrorStateLog:
         return self.x[:, 0:3]
 
 
-def coupling(R_body, f_body):
-    """(N,3,4) d(acceleration error)/d(phi, b_z) of eq. 1': [R [f x], -R e_z]; zero where the
+def coupling(R_ws, f_world):
+    """(N,3,4) d(acceleration error)/d(phi, b_z) of eq. 1': [[f_w x] R, -e_z]; zero where the
     frame or the specific force is not finite (a bad sample is held by the caller anyway)."""
-    R = np.asarray(R_body, float)
-    f = np.asarray(f_body, float)
+    R = np.asarray(R_ws, float)
+    f = np.asarray(f_world, float)
     n = len(R)
     S = np.zeros((n, 3, 3))
     S[:, 0, 1], S[:, 0, 2] = -f[:, 2], f[:, 1]
     S[:, 1, 0], S[:, 1, 2] = f[:, 2], -f[:, 0]
     S[:, 2, 0], S[:, 2, 1] = -f[:, 1], f[:, 0]
     C = np.zeros((n, 3, 4))
-    C[:, :, 0:3] = np.einsum("nij,njk->nik", R, S)
-    C[:, :, 3] = -R[:, :, 2]
+    C[:, :, 0:3] = np.einsum("nij,njk->nik", S, R)
+    C[:, 2, 3] = -1.0
     ok = np.all(np.isfinite(C.reshape(n, -1)), axis=1)
     C[~ok] = 0.0
     return C
 
 
-def run_filter(t, a, z, z_var, fix, R_body, f_body, params=None, es=None, extra_var=None,
+def run_filter(t, a, z, z_var, fix, R_ws, f_world, params=None, es=None, extra_var=None,
                hold=None):
     """The 7-state filter over a recording.
 
     t (N,) s; a (N,3) eq. 1 root acceleration (world); z, z_var (N,3) kinematic velocity (eq. 5)
-    and its per-axis variance (eq. 6-7); fix (N,) bool; R_body (N,3,3) pelvis frame -> world;
-    f_body (N,3) pelvis specific force in that frame, m/s^2; extra_var (N,) (m/s)^2 and hold (N,)
+    and its per-axis variance (eq. 6-7); fix (N,) bool; R_ws (N,3,3) pelvis sensor -> world;
+    f_world (N,3) its specific force rotated to the world, m/s^2; extra_var (N,) and hold (N,)
     bool as velocity.run_filter. Returns an ErrorStateLog."""
     p = params or FilterParams(bias_mode="state")
     es = es or ErrorStateParams()
@@ -101,7 +105,7 @@ def run_filter(t, a, z, z_var, fix, R_body, f_body, params=None, es=None, extra_
     z = np.asarray(z, float)
     z_var = np.asarray(z_var, float)
     fix = np.asarray(fix, bool)
-    C_all = coupling(R_body, f_body)
+    C_all = coupling(R_ws, f_world)
     q_a = p.accel_noise_m_s2 ** 2 * 0.01          # (m/s^2)^2 s: PSD of the 100 Hz 1-sigma
     q_diag = np.array([q_a] * 3 + [es.att_rw_rad_sqrt_s ** 2] * 3 + [es.offset_rw_m_s2_sqrt_s ** 2])
     x = np.zeros(N_STATE)

@@ -205,13 +205,15 @@ def chain_heading(t, R_seg, tau_s=2.0, reference="pelvis", hold=None):
 
 
 def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=None,
-             length_sigma_m=None, bad=None, flags_in=None, g_m_s2=velocity.G_M_S2):
+             length_sigma_m=None, bad=None, flags_in=None, g_m_s2=velocity.G_M_S2,
+             R_pelvis_sensor=None):
     """The A-SLAC core on given segment frames (used by run() and by tests on true frames).
 
     t (N,) s; R_seg {seg: (N,3,3) segment->world, common world frame}; omega {seg: (N,3) world
     rad/s}; f_world (N,3) pelvis specific force rotated to world (R_ws f); fix (N,) bool foot
     flat; lengths {thigh_length_m, shank_length_m, pelvis_to_hip_m}; pelvis_offset_m [x,y,z]
-    pelvis sensor from the root in the pelvis frame; bad {seg: {"acc","gyr"}} masks.
+    pelvis sensor from the root in the pelvis frame; bad {seg: {"acc","gyr"}} masks;
+    R_pelvis_sensor (N,3,3) pelvis sensor -> world (f_world = R f_sensor), for error_state.
     Returns the column dict (see COLUMNS)."""
     opts = options or PipelineOptions()
     t = np.asarray(t, dtype=float)
@@ -262,9 +264,9 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
         yaw = np.arctan2(R_seg["pelvis"][:, 1, 1], R_seg["pelvis"][:, 0, 1])   # y-axis heading
     if opts.error_state:
         from host.reference import error_state
-        Rp = R_seg["pelvis"]
-        f_body = np.einsum("nji,nj->ni", Rp, f_world)
-        log = error_state.run_filter(t, a, z, zvar, fix, Rp, f_body, fp,
+        if R_pelvis_sensor is None:
+            raise ValueError("estimate: error_state needs R_pelvis_sensor (sensor -> world)")
+        log = error_state.run_filter(t, a, z, zvar, fix, R_pelvis_sensor, f_world, fp,
                                      opts.error_state_params, extra_var=extra_var, hold=hold)
         smooth_fn, sigma_fn = error_state.rts_smooth, error_state.sigma_v
     else:
@@ -373,6 +375,7 @@ def run(rec, options=None):
             kinematics.world_rate(R_ws, rec.imu[seg]["gyr"], orient[seg].gyro_bias), 0.0)
         if seg == "pelvis":
             f_world = np.einsum("nij,nj->ni", R_ws, rec.imu[seg]["acc"])
+            R_pelvis_sensor = R_ws
     _note(opts, "contact", 0.45)
     cres = contact.detect_contact(rec.fsr, rate, static_mask=static, t=t,
                                   gyr_shank=rec.imu["shank"]["gyr"])
@@ -396,7 +399,7 @@ def run(rec, options=None):
         rec.meta["imu_offset_m"]["pelvis"]
     cols = estimate(t, R_seg, omega, f_world, fix, lengths, off, opts,
                     length_sigma_m=sig if isinstance(sig, dict) else None, bad=bad,
-                    flags_in=flags, g_m_s2=g)
+                    flags_in=flags, g_m_s2=g, R_pelvis_sensor=R_pelvis_sensor)
     if left:
         for k in ("vy", "py", "vy_naive", "py_naive"):
             cols[k] = -cols[k]

@@ -78,7 +78,8 @@ def true_frames_run(motion, rec, truth, setup):
     g = float(np.mean(np.linalg.norm(rec.imu["pelvis"]["acc"][static], axis=1)))
     flags, bad = quality.assess(t, rec.imu, rec.meta["rate_hz"])
     return pipeline.estimate(t, R, W, f, fix, L, rec.meta["imu_offset_m"]["pelvis"],
-                             pipeline.PipelineOptions(), bad=bad, flags_in=flags, g_m_s2=g)
+                             pipeline.PipelineOptions(), bad=bad, flags_in=flags, g_m_s2=g,
+                             R_pelvis_sensor=R_ws["pelvis"])
 
 
 def score_run(motion, rec, truth, setup, variants=VARIANTS):
