@@ -152,10 +152,11 @@ def test_settings_carry_the_option_and_the_default_is_world():
     from host.reference import pipeline
     from shared.aslac.settings import DEFAULTS_100HZ, FIELDS
     i = FIELDS.index("bias_frame")
-    assert i == len(FIELDS) - 1                            # appended, never inserted
+    assert i == FIELDS.index("still_fix_n") + 1            # appended, never inserted
     assert DEFAULTS_100HZ[i] == 0 == pipeline.PipelineOptions().bias_frame.count("pelvis")
     sv = settings_values(100, pipeline.PipelineOptions(bias_frame="pelvis"))
-    assert sv[i] == 1 and sv[:i] == list(DEFAULTS_100HZ[:i])
+    assert sv[i] == 1
+    assert sv[:i] == list(DEFAULTS_100HZ[:i]) and sv[i + 1:] == list(DEFAULTS_100HZ[i + 1:])
     import argparse
     from host.engines import fixed
     ns = argparse.Namespace(bias_mode=None, smooth=False, chain_heading=None, paper=False,
@@ -204,7 +205,8 @@ def test_pelvis_frame_vm_byte_identical_and_heap_locked(uturn, vm):
     from host.reference import pipeline
     po = pipeline.PipelineOptions(bias_frame="pelvis")
     rec, sv, cv, raw, t_us = fixed.prepare(uturn, po)
-    assert sv[-1] == 1
+    from shared.aslac.settings import FIELDS
+    assert sv[FIELDS.index("bias_frame")] == 1
     k0, n = 800, 500                       # walking into the turn
     a = fixed.run_counts(sv, cv, raw[k0:k0 + n], t_us[k0:k0 + n])
     b = micropython.run_counts(sv, cv, raw[k0:k0 + n], t_us[k0:k0 + n])

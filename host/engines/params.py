@@ -35,8 +35,6 @@ def pipeline_options(options=None):
         unsupported.append("bias_mode %r (only 'state' and the paper's 'window')" % po.bias_mode)
     if po.smooth:
         unsupported.append("smooth (the RTS smoother is offline-only)")
-    if getattr(po, "error_state", False):
-        unsupported.append("error_state (the 7-state attitude-error filter)")
     if po.wobble_weighting:
         unsupported.append("wobble_weighting")
     if po.sensor_delay_s:
@@ -64,6 +62,8 @@ def settings_values(rate_hz=100.0, options=None):
     op, cp = OrientationParams(), ContactParams()
     fp = po.filter or FilterParams(bias_mode=po.bias_mode)
     kn = KinematicNoise()
+    from host.reference.error_state import ErrorStateParams
+    es = po.error_state_params or ErrorStateParams()
     nominal_us = 1e6 / rate_hz
 
     def lp(tau):
@@ -130,6 +130,13 @@ def settings_values(rate_hz=100.0, options=None):
         "lpp_a_q30": lppa, "lpp_b_q30": lppb,
         "still_fix_n": max(1, int(round(po.still_fix_s * rate_hz))) if po.still_fix_s else 0,
         "bias_frame": 1 if po.bias_frame == "pelvis" else 0,
+        "error_state": 1 if po.error_state else 0,
+        # error_state.py covariance units: phi 2^-15 rad, b 1.25e-4 m/s^2, Q4
+        "att_var0_p": int(round((es.att_init_rad * 32768.0) ** 2 * 16)),
+        "off_var0_p": int(round((fp.bias_init_m_s2 / 1.25e-4) ** 2 * 16)),
+        "q_att_p_s": int(round((es.att_rw_rad_sqrt_s * 32768.0) ** 2 * 16)),
+        "q_off_p_s": int(round((es.offset_rw_m_s2_sqrt_s / 1.25e-4) ** 2 * 16)),
+        "att_max_q20": int(round(es.att_max_rad * (1 << 20))),
     }
     missing = [f for f in fset.FIELDS if f not in v]
     if missing:

@@ -17,6 +17,7 @@ import struct
 from shared.aslac import velocity
 from shared.aslac.chain import ChainHeading
 from shared.aslac.contact import Contact
+from shared.aslac.error_state import ErrorStateFilter
 from shared.aslac.kinematics import cross_into, root_acceleration_into, sat29, term_var_into
 from shared.aslac.orientation import (ACC_REJECTED, BAD_INPUT, FROZEN, MAG_REJECTED, RECOVERING,
                                       SATURATED, Orientation)
@@ -72,7 +73,7 @@ class Aslac:
             self.ms[1] = self.chain.m[0]
             self.ms[2] = self.chain.m[1]
         self.contact = Contact(s)
-        self.vel = VelocityFilter(s)
+        self.vel = ErrorStateFilter(s) if s.error_state else VelocityFilter(s)
         self.stride = Stride(s, s.even_ground != 0)
         self.omega = [[0, 0, 0], [0, 0, 0], [0, 0, 0]]   # world rates rad/s Q20
         self.w_prev = [0, 0, 0]                           # pelvis world rate, previous sample
@@ -271,7 +272,9 @@ class Aslac:
             extra = lshift(x * x, 8)
             if extra > 0x1FFFFFFF:
                 extra = 0x1FFFFFFF
-        if s.bias_frame:    # bias held in the pelvis heading frame: turned with the pelvis
+        if s.error_state:   # eq. 1': the attitude error's coupling for this sample
+            vf.couple(m, f)
+        elif s.bias_frame:  # bias held in the pelvis heading frame: turned with the pelvis
             vf.turn(ms[0], cal.y_q14[0])
         # the first sample has no interval before it: nothing to integrate (float dt = 0)
         vf.predict(a, 0 if first else gn.dt_q30, extra, pelvis_bad or self.pelvis_was_bad)
