@@ -68,7 +68,8 @@ def run_engine(rec, engine=None):
     """(engine name, estimate columns) by host.process's registry: `fixed` when it exists, else `float`."""
     import argparse
     from host import process
-    args = argparse.Namespace(smooth=False, bias_mode="window", chain_heading=False)
+    # the engines' defaults, as the device (tools/virtual_device.py) runs them
+    args = argparse.Namespace(smooth=False, bias_mode=None, chain_heading=None)
     names = [engine] if engine else ["fixed", "float"]
     for name in names:
         try:

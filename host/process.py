@@ -3,7 +3,7 @@
     python -m host.process REC.csv --out OUT.csv --engine float [--smooth] [--paper]
                            [--bias-mode state|window|none] [--[no-]chain-heading]
                            [--sensor-delay-ms MS] [--bias-frame world|pelvis]
-                           [--error-state]
+                           [--[no-]error-state]
 
 Reads an aslac-recording/1 (REC.csv with its REC.json sidecar beside it) and writes one row per
 input sample: t, vx, vy, vz, px, py, pz (root point, world frame, z up, m/s and m), contact,
@@ -33,8 +33,8 @@ def _float_engine(rec, args, progress):
     kw["sensor_delay_s"] = getattr(args, "sensor_delay_ms", 0.0) * 1e-3
     if getattr(args, "bias_frame", None) is not None:
         kw["bias_frame"] = args.bias_frame
-    if getattr(args, "error_state", False):
-        kw["error_state"] = True
+    if getattr(args, "error_state", None) is not None:
+        kw["error_state"] = args.error_state
     return pipeline.run(rec, pipeline.PipelineOptions(progress=progress, **kw))
 
 
@@ -78,7 +78,7 @@ def _progress_printer(stream, min_interval_s=0.5):
 
 def process(rec_path, out_path, engine="float", smooth=False, bias_mode=None,
             chain_heading=None, quiet=False, stream=sys.stderr, paper=False,
-            sensor_delay_ms=0.0, bias_frame=None, error_state=False):
+            sensor_delay_ms=0.0, bias_frame=None, error_state=None):
     """Read rec_path, run the engine, write out_path; returns the column dict."""
     from host.recording import read_recording, write_estimate
     if engine not in ENGINES:
@@ -122,9 +122,12 @@ def main(argv=None):
     ap.add_argument("--bias-frame", default=None, choices=("world", "pelvis"),
                     help="acceleration-error state in the world frame (default) or in the pelvis "
                     "heading frame, turned with the pelvis yaw (survives shuttle turns)")
-    ap.add_argument("--error-state", action="store_true",
+    ap.add_argument("--error-state", dest="error_state", action="store_true", default=None,
                     help="velocity filter with the pelvis attitude error as a state (7 states, "
-                    "host/reference/error_state.py; float engine only)")
+                    "host/reference/error_state.py); default: on after a standing start of "
+                    ">= 1 s with the default bias settings")
+    ap.add_argument("--no-error-state", dest="error_state", action="store_false",
+                    help="the per-axis acceleration-error state instead")
     ap.add_argument("--quiet", action="store_true", help="no progress on stderr")
     args = ap.parse_args(argv)
     from host.recording import RecordingError

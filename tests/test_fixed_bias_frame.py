@@ -156,7 +156,9 @@ def test_settings_carry_the_option_and_the_default_is_world():
     assert DEFAULTS_100HZ[i] == 0 == pipeline.PipelineOptions().bias_frame.count("pelvis")
     sv = settings_values(100, pipeline.PipelineOptions(bias_frame="pelvis"))
     assert sv[i] == 1
-    assert sv[:i] == list(DEFAULTS_100HZ[:i]) and sv[i + 1:] == list(DEFAULTS_100HZ[i + 1:])
+    j = FIELDS.index("error_state")                        # "auto" is off with this bias frame
+    assert sv[j] == 0 and DEFAULTS_100HZ[j] == 2
+    assert sv[:i] == list(DEFAULTS_100HZ[:i]) and sv[i + 1:j] == list(DEFAULTS_100HZ[i + 1:j])
     import argparse
     from host.engines import fixed
     ns = argparse.Namespace(bias_mode=None, smooth=False, chain_heading=None, paper=False,

@@ -54,15 +54,34 @@ def test_integer_filter_tracks_the_float_filter():
     assert np.allclose(sig, ES.sigma_v(log)[-1], rtol=0.05, atol=2e-4)
 
 
-def test_settings_carry_the_option_and_the_default_is_off():
+def test_settings_carry_the_option_and_the_default_is_auto():
     from host.engines.params import settings_values
     from host.reference import pipeline
     from shared.aslac.settings import DEFAULTS_100HZ
     i = FIELDS.index("error_state")
     assert i == FIELDS.index("bias_frame") + 1             # appended, never inserted
-    assert DEFAULTS_100HZ[i] == 0 and not pipeline.PipelineOptions().error_state
-    sv = settings_values(100, pipeline.PipelineOptions(error_state=True))
-    assert sv[i] == 1 and sv[:i] == list(DEFAULTS_100HZ[:i]) and sv[i + 1:] == list(DEFAULTS_100HZ[i + 1:])
+    assert DEFAULTS_100HZ[i] == 2 and pipeline.PipelineOptions().error_state == "auto"
+    for opt, val in ((True, 1), (False, 0)):
+        sv = settings_values(100, pipeline.PipelineOptions(error_state=opt))
+        assert sv[i] == val and sv[:i] == list(DEFAULTS_100HZ[:i])
+        assert sv[i + 1:] == list(DEFAULTS_100HZ[i + 1:])
+    # auto with another bias setting is off, as the float's use_error_state
+    for kw in (dict(bias_mode="window"), dict(bias_frame="pelvis")):
+        assert settings_values(100, pipeline.PipelineOptions(**kw))[i] == 0
+        assert not pipeline.PipelineOptions(**kw).use_error_state(3.0)
+    po = pipeline.PipelineOptions()
+    assert po.use_error_state(1.0) and not po.use_error_state(0.9) and not po.use_error_state(0)
+
+
+def test_board_auto_follows_the_static_start():
+    from shared.aslac.calibration import FIELDS as CF, Calibration
+    from shared.aslac.step import Aslac
+    from tests import test_fixed_bounds as tb
+    cal = tb._aslac(Settings()).cal.values()
+    for static_us, es in ((3000000, True), (999999, False), (0, False)):
+        cal[CF.index("static_us")] = static_us
+        a = Aslac(Settings(), Calibration(list(cal)))
+        assert a.es is es and isinstance(a.vel, ErrorStateFilter) is es
     import argparse
     from host.engines import fixed
     ns = argparse.Namespace(bias_mode=None, smooth=False, chain_heading=None, paper=False,
@@ -93,7 +112,7 @@ def test_fixed_error_state_tracks_the_float_error_state(runjump):
     from host.engines.compare import compare
     from host.reference import pipeline
     po = pipeline.PipelineOptions(error_state=True)
-    pw = pipeline.PipelineOptions()
+    pw = pipeline.PipelineOptions(error_state=False)
     fl_e, fl_w = pipeline.run(runjump, po), pipeline.run(runjump, pw)
     fx_e = fixed.run(runjump, options=po)
     d = compare(fx_e, fl_e)

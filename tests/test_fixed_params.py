@@ -54,8 +54,10 @@ def test_paper_settings_switch_the_beyond_paper_options_off():
     # bias random walk 0.02 m/s^2/sqrt(s) and initial 0.2 m/s^2, in (mm/s^2)^2 Q8
     assert d["q_bias_q8_s"] == round(20.0 ** 2 * 256) and d["pbb0_q8"] == round(200.0 ** 2 * 256)
     assert (d["still_fix_n"], p["still_fix_n"]) == (25, 0)   # standing still: 0.25 s at 100 Hz
+    assert (d["error_state"], p["error_state"]) == (2, 0)   # "auto" (7 states after a stand), off
     diff = sorted(f for f in settings.FIELDS if d[f] != p[f])
-    assert diff == ["bias_state", "chain_heading", "lpp_a_q30", "lpp_b_q30", "still_fix_n"], diff
+    assert diff == ["bias_state", "chain_heading", "error_state", "lpp_a_q30", "lpp_b_q30",
+                    "still_fix_n"], diff
 
 
 def test_hard_iron_is_fitted_like_the_float_default_and_absent_in_paper():

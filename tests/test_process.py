@@ -104,7 +104,7 @@ def test_ctrl_c_exits_130(recording, monkeypatch, capsys):
     assert "interrupted" in capsys.readouterr().err
 
 
-def test_cli_error_state_float_and_refused_by_the_board_engines(recording):
+def test_cli_error_state_float_and_fixed(recording):
     csv_path, rec, d = recording
     out = str(d / "out_es.csv")
     p = _run([csv_path, "--out", out, "--engine", "float", "--error-state", "--smooth", "--quiet"])
@@ -116,7 +116,15 @@ def test_cli_error_state_float_and_refused_by_the_board_engines(recording):
     r = json.loads(q.stdout.splitlines()[-1])
     worst = max(r["vel_rms_along_mps"], r["vel_rms_lateral_mps"], r["vel_rms_vertical_mps"])
     assert worst < 0.10, r                     # the walking target on this simulated walk
-    p = _run([csv_path, "--out", str(d / "no.csv"), "--engine", "fixed", "--error-state"])
-    assert p.returncode != 0
-    assert "error_state" in p.stderr, p.stderr
-    assert not os.path.exists(str(d / "no.csv"))
+    outs = {}
+    for flag in ("--error-state", "--no-error-state"):
+        o = str(d / ("out_fixed%s.csv" % flag))
+        p = _run([csv_path, "--out", o, "--engine", "fixed", flag, "--quiet"])
+        assert p.returncode == 0, p.stderr
+        outs[flag] = read_estimate(o)
+    # this walk opens with 3 s standing: the default (auto) is the 7-state filter
+    p = _run([csv_path, "--out", str(d / "out_fixed.csv"), "--engine", "fixed", "--quiet"])
+    assert p.returncode == 0, p.stderr
+    dflt = read_estimate(str(d / "out_fixed.csv"))
+    assert np.array_equal(dflt["vx"], outs["--error-state"]["vx"])
+    assert not np.array_equal(dflt["vx"], outs["--no-error-state"]["vx"])

@@ -40,8 +40,8 @@ def options_from_args(args):
         kw["sensor_delay_s"] = (getattr(args, "sensor_delay_ms", 0.0) or 0.0) * 1e-3
         if getattr(args, "bias_frame", None) is not None:
             kw["bias_frame"] = args.bias_frame
-        if getattr(args, "error_state", False):
-            kw["error_state"] = True
+        if getattr(args, "error_state", None) is not None:
+            kw["error_state"] = args.error_state
     try:
         return params.pipeline_options(pipeline.PipelineOptions(**kw))
     except ValueError as e:

@@ -130,7 +130,11 @@ def settings_values(rate_hz=100.0, options=None):
         "lpp_a_q30": lppa, "lpp_b_q30": lppb,
         "still_fix_n": max(1, int(round(po.still_fix_s * rate_hz))) if po.still_fix_s else 0,
         "bias_frame": 1 if po.bias_frame == "pelvis" else 0,
-        "error_state": 1 if po.error_state else 0,
+        # 0 off, 1 on, 2 "auto": on with the default bias settings when the calibration's
+        # static start is >= 1 s (decided in Aslac.__init__, as PipelineOptions.use_error_state)
+        "error_state": (2 if po.bias_mode == "state" and po.bias_frame == "world" else 0)
+        if po.error_state == "auto" else (1 if po.error_state else 0),
+        "es_min_static_us": int(round(po.error_state_min_static_s * 1e6)),
         # error_state.py covariance units: phi 2^-15 rad, b 1.25e-4 m/s^2, Q4
         "att_var0_p": int(round((es.att_init_rad * 32768.0) ** 2 * 16)),
         "off_var0_p": int(round((fp.bias_init_m_s2 / 1.25e-4) ** 2 * 16)),

@@ -78,9 +78,14 @@ class PipelineOptions:
       (held fixed in the pelvis heading frame and turned with the pelvis yaw: a pelvis tilt
       error d gives g*d along a pelvis axis, which flips sign in the world at a 180-deg turn).
     error_state: beyond the paper: the velocity filter carries the pelvis attitude error and the
-      accelerometer offset along the pelvis z axis as states (host/reference/error_state.py,
-      7 states) instead of the per-axis acceleration error; bias_mode and bias_frame then do
-      not apply. error_state_params: its error_state.ErrorStateParams.
+      accelerometer offset along gravity as states (host/reference/error_state.py, 7 states)
+      instead of the per-axis acceleration error. True / False, or "auto" (default): on when the
+      recording opens with a declared static start of at least error_state_min_static_s and
+      the bias settings are the defaults (bias_mode "state", bias_frame "world"). The model
+      holds the attitude error as a near-constant; only after a standing start has the
+      orientation filter's tilt settled to that (in a moving start it is a transient of up to
+      the first sample's acceleration / g, which the per-axis state copes with better: see
+      docs/float-reference-changes.md section 10). error_state_params: its ErrorStateParams.
     filter / noise: velocity.FilterParams and kinematics.KinematicNoise.
     progress: optional callable(stage_name, fraction) for long recordings."""
 
@@ -90,7 +95,8 @@ class PipelineOptions:
                  moving_start_sigma_m_s=3.0, sensor_delay_s=0.0, gap_accel_m_s2=5.0,
                  mag_hard_iron=True, chain_reference="pelvis", pelvis_tau_acc_s=10.0,
                  bias_frame="world", still_fix_s=0.25, filter=None,
-                 noise=None, progress=None, error_state=False, error_state_params=None):
+                 noise=None, progress=None, error_state="auto", error_state_params=None,
+                 error_state_min_static_s=1.0):
         self.bias_mode = bias_mode
         self.smooth = smooth
         self.chain_heading = chain_heading
@@ -114,14 +120,25 @@ class PipelineOptions:
         self.filter = filter
         self.noise = noise
         self.progress = progress
+        if error_state not in (True, False, "auto"):
+            raise ValueError("error_state must be True, False or 'auto', not %r" % (error_state,))
         self.error_state = error_state
         self.error_state_params = error_state_params
+        self.error_state_min_static_s = error_state_min_static_s
+
+    def use_error_state(self, static_s):
+        """Whether the 7-state filter runs for a recording with this declared static start."""
+        if self.error_state != "auto":
+            return bool(self.error_state)
+        return (self.bias_mode == "state" and self.bias_frame == "world"
+                and float(static_s or 0.0) >= self.error_state_min_static_s)
 
 
 # the paper's method; mag_hard_iron off as on the board, which applies its stored user
 # calibration instead (shared/aslac/calibration.py hard_<seg>_c; zero for a raw recording)
 PAPER = {"bias_mode": "window", "chain_heading": False, "smooth": False, "still_fix_s": None,
-         "wobble_weighting": False, "mag_hard_iron": False, "pelvis_tau_acc_s": None}
+         "wobble_weighting": False, "mag_hard_iron": False, "pelvis_tau_acc_s": None,
+         "error_state": False}
 
 
 def _note(opts, stage, frac):
@@ -206,14 +223,15 @@ def chain_heading(t, R_seg, tau_s=2.0, reference="pelvis", hold=None):
 
 def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=None,
              length_sigma_m=None, bad=None, flags_in=None, g_m_s2=velocity.G_M_S2,
-             R_pelvis_sensor=None):
+             R_pelvis_sensor=None, static_s=0.0):
     """The A-SLAC core on given segment frames (used by run() and by tests on true frames).
 
     t (N,) s; R_seg {seg: (N,3,3) segment->world, common world frame}; omega {seg: (N,3) world
     rad/s}; f_world (N,3) pelvis specific force rotated to world (R_ws f); fix (N,) bool foot
     flat; lengths {thigh_length_m, shank_length_m, pelvis_to_hip_m}; pelvis_offset_m [x,y,z]
     pelvis sensor from the root in the pelvis frame; bad {seg: {"acc","gyr"}} masks;
-    R_pelvis_sensor (N,3,3) pelvis sensor -> world (f_world = R f_sensor), for error_state.
+    R_pelvis_sensor (N,3,3) pelvis sensor -> world (f_world = R f_sensor), for error_state;
+    static_s: the declared static start (for error_state "auto").
     Returns the column dict (see COLUMNS)."""
     opts = options or PipelineOptions()
     t = np.asarray(t, dtype=float)
@@ -262,7 +280,7 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
     yaw = None
     if opts.bias_frame == "pelvis":
         yaw = np.arctan2(R_seg["pelvis"][:, 1, 1], R_seg["pelvis"][:, 0, 1])   # y-axis heading
-    if opts.error_state:
+    if opts.use_error_state(static_s):
         from host.reference import error_state
         if R_pelvis_sensor is None:
             raise ValueError("estimate: error_state needs R_pelvis_sensor (sensor -> world)")
@@ -399,7 +417,8 @@ def run(rec, options=None):
         rec.meta["imu_offset_m"]["pelvis"]
     cols = estimate(t, R_seg, omega, f_world, fix, lengths, off, opts,
                     length_sigma_m=sig if isinstance(sig, dict) else None, bad=bad,
-                    flags_in=flags, g_m_s2=g, R_pelvis_sensor=R_pelvis_sensor)
+                    flags_in=flags, g_m_s2=g, R_pelvis_sensor=R_pelvis_sensor,
+                    static_s=float(rec.meta.get("static_s", 0.0)))
     if left:
         for k in ("vy", "py", "vy_naive", "py_naive"):
             cols[k] = -cols[k]

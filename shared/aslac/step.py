@@ -73,7 +73,11 @@ class Aslac:
             self.ms[1] = self.chain.m[0]
             self.ms[2] = self.chain.m[1]
         self.contact = Contact(s)
-        self.vel = ErrorStateFilter(s) if s.error_state else VelocityFilter(s)
+        # error_state 2 ("auto"): the attitude-error model wants a standing start
+        self.es = s.error_state == 1 or (s.error_state == 2 and s.bias_state == 1
+                                         and s.bias_frame == 0
+                                         and cal.static_us >= s.es_min_static_us)
+        self.vel = ErrorStateFilter(s) if self.es else VelocityFilter(s)
         self.stride = Stride(s, s.even_ground != 0)
         self.omega = [[0, 0, 0], [0, 0, 0], [0, 0, 0]]   # world rates rad/s Q20
         self.w_prev = [0, 0, 0]                           # pelvis world rate, previous sample
@@ -272,7 +276,7 @@ class Aslac:
             extra = lshift(x * x, 8)
             if extra > 0x1FFFFFFF:
                 extra = 0x1FFFFFFF
-        if s.error_state:   # eq. 1': the attitude error's coupling for this sample
+        if self.es:         # eq. 1': the attitude error's coupling for this sample
             vf.couple(m, f)
         elif s.bias_frame:  # bias held in the pelvis heading frame: turned with the pelvis
             vf.turn(ms[0], cal.y_q14[0])

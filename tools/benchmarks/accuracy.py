@@ -6,9 +6,10 @@ four times), processed by host.reference.pipeline and scored by host.evaluate. V
 keys give the worst of the along/lateral/vertical axes, averaged over seeds.
 
 Variant suffixes show each option's effect on the same recordings:
-  (none)       defaults: bias as a filter state, magnetometer hard iron fitted over the
-               recording (magcal.py), thigh/shank heading kept on the pelvis's by the leg chain,
-               pelvis inclination low-pass 10 s (docs/float-reference-changes.md)
+  (none)       defaults: the 7-state filter with the pelvis attitude error (every scenario opens
+               with a 3 s standing start; error_state "auto"), magnetometer hard iron fitted over
+               the recording (magcal.py), thigh/shank heading kept on the pelvis's by the leg
+               chain, pelvis inclination low-pass 10 s (docs/float-reference-changes.md)
   _paper       the paper's method exactly (eq. 12 window estimate, no chain, no hard-iron fit)
   _nofinetune  no acceleration fine tuning at all
   _nochain     defaults without the chain heading (independent leg headings)
@@ -18,8 +19,9 @@ Variant suffixes show each option's effect on the same recordings:
   _smooth      defaults + offline RTS smoother (--smooth)
   _pelvisbias  defaults with the acceleration-error state in the pelvis heading frame
                (--bias-frame pelvis: turned with the pelvis yaw, survives shuttle turns)
-  _errorstate  defaults with the 7-state velocity filter (--error-state: the pelvis attitude
-               error and vertical accelerometer offset as states, host/reference/error_state.py)
+  _noerrorstate defaults with the per-axis acceleration-error state instead of the 7-state
+               filter (--no-error-state; the default runs host/reference/error_state.py after a
+               standing start)
   _trueframes  defaults on the simulator's TRUE segment frames and TRUE contact (the recording's
                real gyro/accelerometer signals): what velocity/position (REF-B) reach when
                orientation, calibration and contact (REF-A) are perfect.
@@ -33,15 +35,15 @@ SCENARIO_OF = {"walk": "loop", "jog": "jog", "jump": "jumpwalk", "stand": "stand
 VARIANTS = {
     "default": {},
     "paper": {"bias_mode": "window", "chain_heading": False, "mag_hard_iron": False,
-              "pelvis_tau_acc_s": None},     # = host.reference.pipeline.PAPER
-    "nofinetune": {"bias_mode": "none"},
+              "pelvis_tau_acc_s": None, "error_state": False},     # = host.reference.pipeline.PAPER
+    "nofinetune": {"bias_mode": "none", "error_state": False},
     "nochain": {"chain_heading": False},
     "nomagcal": {"mag_hard_iron": False},
     "pelvis5s": {"pelvis_tau_acc_s": None},
     "delay": {"sensor_delay_s": 0.009},
     "smooth": {"smooth": True},
-    "pelvisbias": {"bias_frame": "pelvis"},
-    "errorstate": {"error_state": True},
+    "pelvisbias": {"bias_frame": "pelvis", "error_state": False},
+    "noerrorstate": {"error_state": False},
 }
 _CACHE = {}
 
@@ -79,7 +81,7 @@ def true_frames_run(motion, rec, truth, setup):
     flags, bad = quality.assess(t, rec.imu, rec.meta["rate_hz"])
     return pipeline.estimate(t, R, W, f, fix, L, rec.meta["imu_offset_m"]["pelvis"],
                              pipeline.PipelineOptions(), bad=bad, flags_in=flags, g_m_s2=g,
-                             R_pelvis_sensor=R_ws["pelvis"])
+                             R_pelvis_sensor=R_ws["pelvis"], static_s=rec.meta["static_s"])
 
 
 def score_run(motion, rec, truth, setup, variants=VARIANTS):
