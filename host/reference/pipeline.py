@@ -27,6 +27,7 @@ import copy
 import numpy as np
 
 from host.reference import kinematics, position, quality, smoother, velocity
+from host.reference.options import PAPER, PipelineOptions  # noqa: F401 (re-exported)
 
 DEAD_RECKONING = 2
 ORIENT_ACC_REJECTED = 128
@@ -39,106 +40,6 @@ SEGMENTS = kinematics.LEG_SEGMENTS
 COLUMNS = ("t", "vx", "vy", "vz", "px", "py", "pz", "speed", "contact",
            "sigma_vx", "sigma_vy", "sigma_vz", "sigma_px", "sigma_py", "sigma_pz", "flags",
            "vx_naive", "vy_naive", "vz_naive", "px_naive", "py_naive", "pz_naive")
-
-
-class PipelineOptions:
-    """Choices of the float reference. PAPER holds the paper's method exactly; the defaults add
-    the beyond-paper options that measured better (tools/benchmarks/accuracy.py,
-    docs/float-reference-changes.md): the bias as a filter state, the magnetometer hard iron
-    fitted over the recording, leg headings on the pelvis's through the chain. Wobble weighting
-    and delay compensation are selectable.
-
-    bias_mode: "state" (bias as a filter state, default), "window" (paper eq. 12), "none".
-    smooth: offline RTS smoother (`--smooth`).
-    chain_heading: keep thigh and shank headings consistent with the pelvis through the leg
-      chain (beyond the paper), time constant chain_heading_tau_s.
-    wobble_weighting: widen each kinematic fix by the segment rates' high-frequency roughness
-      (soft tissue ringing after impacts; kinematics.rate_roughness), beyond the paper.
-    bad_accel_m_s2: acceleration a saturated/frozen pelvis sample may hide (widens sigma_v);
-      such samples and gaps keep the velocity instead of integrating an unknown acceleration.
-    gap_accel_m_s2: typical acceleration during dropped samples (widens sigma_v over a gap).
-    sensor_delay_s: group delay of the IMUs' anti-alias filters (datasheet: a 2nd-order low-pass
-      at fc delays by sqrt(2)/(2 pi fc), 9 ms at 25 Hz); the output is advanced by it.
-    moving_start_sigma_m_s: initial velocity 1-sigma when the recording does not open with the
-      foot flat (no static start): the first fixes then set the velocity.
-    even_ground: eq. 17.  static_is_fix: the sidecar's static period counts as foot flat where
-      every segment turns slower than still_rad_s (a wearer who sets off early is not frozen).
-    mag_hard_iron: fit each magnetometer's hard-iron offset over the recording (magcal.py) and
-      subtract it before the orientation filter (the device applies its user calibration).
-    still_fix_s: beyond the paper: the wearer standing still at any time (every segment slower
-      than still_rad_s for this long while an FSR is loaded) is a kinematic fix, whatever the
-      FSR pattern (a wearer leaning on the forefoot, a heel sensor that reads nothing); in gait
-      the thigh never stays that slow for 0.25 s. None: only foot flat and the static start.
-    chain_reference: "pelvis" or "mean" (chain_heading's reference heading).
-    pelvis_tau_acc_s: inclination low-pass time constant of the PELVIS IMU (None = the
-      orientation default, 5 s, kept for thigh and shank): the trunk's low-frequency acceleration
-      (speeding up, slowing down) leaks into the tilt as mean(a) = dv / T, so a longer average
-      helps where the gyro is good (the pelvis turns slowly, no soft-tissue ringing).
-    bias_frame: "world" (the horizontal acceleration error is a world-frame state) or "pelvis"
-      (held fixed in the pelvis heading frame and turned with the pelvis yaw: a pelvis tilt
-      error d gives g*d along a pelvis axis, which flips sign in the world at a 180-deg turn).
-    error_state: beyond the paper: the velocity filter carries the pelvis attitude error and the
-      accelerometer offset along gravity as states (host/reference/error_state.py, 7 states)
-      instead of the per-axis acceleration error. True / False, or "auto" (default): on when the
-      recording opens with a declared static start of at least error_state_min_static_s and
-      the bias settings are the defaults (bias_mode "state", bias_frame "world"). The model
-      holds the attitude error as a near-constant; only after a standing start has the
-      orientation filter's tilt settled to that (in a moving start it is a transient of up to
-      the first sample's acceleration / g, which the per-axis state copes with better: see
-      docs/float-reference-changes.md section 10). error_state_params: its ErrorStateParams.
-    filter / noise: velocity.FilterParams and kinematics.KinematicNoise.
-    progress: optional callable(stage_name, fraction) for long recordings."""
-
-    def __init__(self, bias_mode="state", smooth=False, chain_heading=True,
-                 chain_heading_tau_s=2.0, even_ground=True, static_is_fix=True,
-                 dead_reckoning_s=2.0, still_rad_s=0.3, wobble_weighting=False, bad_accel_m_s2=50.0,
-                 moving_start_sigma_m_s=3.0, sensor_delay_s=0.0, gap_accel_m_s2=5.0,
-                 mag_hard_iron=True, chain_reference="pelvis", pelvis_tau_acc_s=10.0,
-                 bias_frame="world", still_fix_s=0.25, filter=None,
-                 noise=None, progress=None, error_state="auto", error_state_params=None,
-                 error_state_min_static_s=1.0):
-        self.bias_mode = bias_mode
-        self.smooth = smooth
-        self.chain_heading = chain_heading
-        self.chain_heading_tau_s = chain_heading_tau_s
-        self.even_ground = even_ground
-        self.static_is_fix = static_is_fix
-        self.still_fix_s = still_fix_s
-        self.dead_reckoning_s = dead_reckoning_s
-        self.still_rad_s = still_rad_s
-        self.wobble_weighting = wobble_weighting
-        self.bad_accel_m_s2 = bad_accel_m_s2
-        self.moving_start_sigma_m_s = moving_start_sigma_m_s
-        self.sensor_delay_s = sensor_delay_s
-        self.gap_accel_m_s2 = gap_accel_m_s2
-        self.mag_hard_iron = mag_hard_iron
-        self.chain_reference = chain_reference
-        self.pelvis_tau_acc_s = pelvis_tau_acc_s
-        if bias_frame not in ("world", "pelvis"):
-            raise ValueError("bias_frame must be 'world' or 'pelvis', not %r" % (bias_frame,))
-        self.bias_frame = bias_frame
-        self.filter = filter
-        self.noise = noise
-        self.progress = progress
-        if error_state not in (True, False, "auto"):
-            raise ValueError("error_state must be True, False or 'auto', not %r" % (error_state,))
-        self.error_state = error_state
-        self.error_state_params = error_state_params
-        self.error_state_min_static_s = error_state_min_static_s
-
-    def use_error_state(self, static_s):
-        """Whether the 7-state filter runs for a recording with this declared static start."""
-        if self.error_state != "auto":
-            return bool(self.error_state)
-        return (self.bias_mode == "state" and self.bias_frame == "world"
-                and float(static_s or 0.0) >= self.error_state_min_static_s)
-
-
-# the paper's method; mag_hard_iron off as on the board, which applies its stored user
-# calibration instead (shared/aslac/calibration.py hard_<seg>_c; zero for a raw recording)
-PAPER = {"bias_mode": "window", "chain_heading": False, "smooth": False, "still_fix_s": None,
-         "wobble_weighting": False, "mag_hard_iron": False, "pelvis_tau_acc_s": None,
-         "error_state": False}
 
 
 def _note(opts, stage, frac):
