@@ -17,7 +17,7 @@ import pstats
 _VM_CODE = """
 import time
 from shared.aslac import step as _st, orientation as _or, contact as _co, velocity as _ve
-from shared.aslac import stride as _sr, heading as _he
+from shared.aslac import stride as _sr, heading as _he, error_state as _es
 T = {}
 def wrap(owner, name, key):
     f = getattr(owner, name)
@@ -45,6 +45,9 @@ wrap(_or.Orientation, '_output', 'orientation: output q, m')
 wrap(_co.Contact, 'update', 'contact')
 wrap(_ve.VelocityFilter, 'predict', 'velocity: predict (eq. 2, 4)')
 wrap(_ve.VelocityFilter, 'update', 'velocity: update (eq. 8-13)')
+wrap(_es.ErrorStateFilter, 'couple', 'velocity 7-state: coupling (eq. 1 with phi)')
+wrap(_es.ErrorStateFilter, 'predict', 'velocity 7-state: predict (eq. 2, 4)')
+wrap(_es.ErrorStateFilter, 'update', 'velocity 7-state: update (eq. 13)')
 wrap(_sr.Stride, 'update', 'stride (eq. 14-17)')
 wrap(_st, 'term_var_into', 'kinematics: eq. 6-7 variance')
 wrap(_st, 'cross_into', 'kinematics: eq. 5 cross products')
@@ -72,6 +75,9 @@ _WRAPPED = {"orientation: magnetometer heading": ("heading.py", "mag_update"),
             "contact": ("contact.py", "update"),
             "velocity: predict (eq. 2, 4)": ("velocity.py", "predict"),
             "velocity: update (eq. 8-13)": ("velocity.py", "update"),
+            "velocity 7-state: coupling (eq. 1 with phi)": ("error_state.py", "couple"),
+            "velocity 7-state: predict (eq. 2, 4)": ("error_state.py", "predict"),
+            "velocity 7-state: update (eq. 13)": ("error_state.py", "update"),
             "stride (eq. 14-17)": ("stride.py", "update"),
             "kinematics: eq. 6-7 variance": ("kinematics.py", "term_var_into"),
             "kinematics: eq. 5 cross products": ("kinematics.py", "cross_into"),
