@@ -5,11 +5,13 @@ PAPER, the paper's method exactly. host.reference.pipeline re-exports both."""
 class PipelineOptions:
     """Choices of the float reference. PAPER holds the paper's method exactly; the defaults add
     the beyond-paper options that measured better (tools/benchmarks/accuracy.py,
-    docs/float-reference-changes.md): the bias as a filter state, the magnetometer hard iron
-    fitted over the recording, leg headings on the pelvis's through the chain. Wobble weighting
-    and delay compensation are selectable.
+    docs/float-reference-changes.md): after a standing start the 7-state filter with the pelvis
+    attitude error (error_state "auto"), otherwise the bias as a per-axis filter state; the
+    magnetometer hard iron fitted over the recording; leg headings on the pelvis's through the
+    chain. Wobble weighting and delay compensation are selectable.
 
-    bias_mode: "state" (bias as a filter state, default), "window" (paper eq. 12), "none".
+    bias_mode: "state" (bias as a filter state, default), "window" (paper eq. 12), "none"; not
+      used where the 7-state filter runs (error_state).
     smooth: offline RTS smoother (`--smooth`).
     chain_heading: keep thigh and shank headings consistent with the pelvis through the leg
       chain (beyond the paper), time constant chain_heading_tau_s.
