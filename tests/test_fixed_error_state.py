@@ -24,13 +24,16 @@ def _settings(**kw):
 def test_integer_filter_tracks_the_float_filter():
     from host.reference import error_state as ES
     from tests.test_ref_error_state import PHI, _run
-    t, a, z, zv, fix, R, f, v = _run(seconds=40.0, seed=7)
+    t, a, z, zv, fix, R, f, v = _run(seconds=40.0, seed=7, z_sigma=0.06)
+    zv = np.full(zv.shape, 0.03 ** 2)       # fixes noisier than declared: the R scale moves
     log = ES.run_filter(t, a, z, zv, fix, R, f)
+    assert log.r_scale[-1].min() > 2.0
     ef = ErrorStateFilter(_settings())
     n = len(t)
     dt_q30 = int(round(0.01 * (1 << 30)))
     vi = np.zeros((n, 3))
     ph = np.zeros((n, 3))
+    rs = np.zeros((n, 3))
     flags = np.zeros(n, int)
     for k in range(n):
         m = [int(round(x * 16384)) for x in R[k].ravel()]
@@ -40,6 +43,7 @@ def test_integer_filter_tracks_the_float_filter():
         flags[k] = ef.update(bool(fix[k]), [int(round(x * 1e6)) for x in z[k]], r, 10000)
         vi[k] = ef.v
         ph[k] = ef.ph
+        rs[k] = ef.rs
         for x in ef.p + ef.v + ef.ph + ef.b:
             assert -(1 << 30) < x < (1 << 30)
     vi *= 1e-6
@@ -50,6 +54,7 @@ def test_integer_filter_tracks_the_float_filter():
     late = t > 20.0
     assert np.abs(ph[late] - log.x[late, 3:6]).max() < 0.002     # rad (0.1 deg)
     assert np.abs(ph[late].mean(axis=0) - PHI).max() < 0.005     # and it learnt phi
+    assert np.abs(rs / 256.0 - log.r_scale).max() < 0.02         # the fixes' noise scale
     sig = np.sqrt(np.array([ef.pvv[i] / 256.0 for i in range(3)])) * 1e-3
     assert np.allclose(sig, ES.sigma_v(log)[-1], rtol=0.05, atol=2e-4)
 

@@ -147,3 +147,21 @@ def test_a_wrong_fix_is_gated_and_a_persistent_one_relocks():
     log = ES.run_filter(t, a, z, zv, fix, R, f)
     assert log.flags[k] & V.FIX_REJECTED
     assert np.abs(log.v[k] - v[k]).max() < 0.3
+
+
+def test_fix_noise_is_learnt_from_the_innovations():
+    # fixes three times noisier than declared (0.09 m/s against 0.03 m/s): the variance scale
+    # settles near 9 and the velocity is better than with the declared noise believed
+    t, a, z, zv, fix, R, f, v = _run(seed=8, z_sigma=0.09)
+    zv = np.full(zv.shape, 0.03 ** 2)
+    ad = ES.run_filter(t, a, z, zv, fix, R, f)
+    believed = ES.run_filter(t, a, z, zv, fix, R, f, es=ES.ErrorStateParams(fix_noise_n=0))
+    late = t > 30.0
+    scale = ad.r_scale[late & fix].mean(axis=0)
+    assert np.all((scale > 5.0) & (scale < 14.0)), scale
+    assert np.all(believed.r_scale == 1.0)
+    assert _rms(ad.v[late] - v[late]) < 0.8 * _rms(believed.v[late] - v[late])
+    # honest fixes are left alone: the scale stays near 1
+    t, a, z, zv, fix, R, f, v = _run(seed=9)
+    ok = ES.run_filter(t, a, z, zv, fix, R, f)
+    assert ok.r_scale[t > 30.0].max() < 2.0

@@ -141,6 +141,8 @@ def settings_values(rate_hz=100.0, options=None):
         "q_att_p_s": int(round((es.att_rw_rad_sqrt_s * 32768.0) ** 2 * 16)),
         "q_off_p_s": int(round((es.offset_rw_m_s2_sqrt_s / 1.25e-4) ** 2 * 16)),
         "att_max_q20": int(round(es.att_max_rad * (1 << 20))),
+        "fix_noise_n": int(es.fix_noise_n),
+        "fix_noise_max_q8": int(round(es.fix_noise_max * 256)),
     }
     missing = [f for f in fset.FIELDS if f not in v]
     if missing:

@@ -20,7 +20,9 @@ phi sensor-frame rad, b_z m/s^2):
   v_k = v_{k-1} + (a_eq1 + [f_w x] R phi - e_z b_z) dt        (eq. 2 with eq. 1')
   phi, b_z: random walks;  z = v + noise while the foot is flat (eq. 13)
 The coefficients R [f x] change with every stride, so the kinematic fixes (eq. 5) observe phi
-through the drift between them. The filter is linear in its state (no linearisation point), so
+through the drift between them. The fixes' variance (eq. 6-7) is scaled by what their innovations
+show (ErrorStateParams.fix_noise_n): while running, the gyro rates ring after each impact and the
+fixes are off by twice the declared sigma; a filter that believes eq. 6-7 there reads that as phi. The filter is linear in its state (no linearisation point), so
 the RTS pass of rts_smooth is exact for it. Gate and re-lock as velocity.run_filter.
 """
 import numpy as np
@@ -41,10 +43,16 @@ class ErrorStateParams:
       the gyro drift between them).
     offset_rw_m_s2_sqrt_s: random walk of the accelerometer offset along gravity.
     att_max_rad: clamp on the attitude estimate (a larger one means the fixes and the
-      integration disagree for another reason), as FilterParams.bias_max_m_s2 for the offset."""
+      integration disagree for another reason), as FilterParams.bias_max_m_s2 for the offset.
+    fix_noise_n: the kinematic fixes' variance (eq. 6-7) is scaled per axis by the running mean,
+      over this many applied fixes, of (innovation^2 - P_vv) / R, clipped to 1..fix_noise_max
+      (innovation-based adaptive estimation: the fixes' own errors, wobble after impacts, are
+      larger than eq. 6-7 declares while running); 0: off."""
 
     def __init__(self, att_init_rad=0.05, att_rw_rad_sqrt_s=0.003, offset_rw_m_s2_sqrt_s=0.005,
-                 att_max_rad=0.2):
+                 att_max_rad=0.2, fix_noise_n=50, fix_noise_max=16.0):
+        self.fix_noise_n = fix_noise_n
+        self.fix_noise_max = fix_noise_max
         self.att_init_rad = att_init_rad
         self.att_rw_rad_sqrt_s = att_rw_rad_sqrt_s
         self.offset_rw_m_s2_sqrt_s = offset_rw_m_s2_sqrt_s
@@ -62,6 +70,7 @@ class ErrorStateLog:
         self.Pp = np.zeros((n, N_STATE, N_STATE))
         self.F = np.zeros((n, N_STATE, N_STATE))
         self.b = np.zeros((n, 3))
+        self.r_scale = np.ones((n, 3))     # the scale applied to the fixes' variance (fix_noise_n)
         self.dt = np.zeros(n)
         self.flags = np.zeros(n, dtype=np.int64)
 
@@ -116,6 +125,8 @@ def run_filter(t, a, z, z_var, fix, R_ws, f_world, params=None, es=None, extra_v
     t_last_fix = t[0] if n else 0.0
     rejected_run = 0
     F = np.eye(N_STATE)
+    r_scale = np.ones(3)
+    nis = np.ones(3)                # running mean of (innov^2 - P_vv) / R, per axis
     for k in range(n):
         dt = t[k] - t[k - 1] if k else 0.0
         C = C_all[k]
@@ -137,7 +148,7 @@ def run_filter(t, a, z, z_var, fix, R_ws, f_world, params=None, es=None, extra_v
         log.dt[k] = dt
         flag = 0
         if fix[k]:
-            rk = z_var[k]
+            rk = z_var[k] * r_scale
             innov = z[k] - x[0:3]
             pvv = P[[0, 1, 2], [0, 1, 2]]
             chi2 = float(np.sum(innov * innov / (pvv + rk))) / 3.0
@@ -148,6 +159,12 @@ def run_filter(t, a, z, z_var, fix, R_ws, f_world, params=None, es=None, extra_v
                 if chi2 > gate2:           # re-lock: the filter, not the fix, has gone wrong
                     P[[0, 1, 2], [0, 1, 2]] += innov * innov
                 rejected_run = 0
+                if es.fix_noise_n:
+                    pvv = P[[0, 1, 2], [0, 1, 2]]
+                    ratio = np.clip((innov * innov - pvv) / z_var[k], 0.0, 100.0)
+                    nis += (ratio - nis) / es.fix_noise_n
+                    r_scale = np.clip(nis, 1.0, es.fix_noise_max)
+                    rk = z_var[k] * r_scale
                 for i in range(3):          # eq. 13, one axis at a time (R is diagonal)
                     s = P[i, i] + rk[i]
                     K = P[:, i] / s
@@ -160,6 +177,7 @@ def run_filter(t, a, z, z_var, fix, R_ws, f_world, params=None, es=None, extra_v
                 t_last_fix = t[k]
         log.x[k] = x
         log.P[k] = P
+        log.r_scale[k] = r_scale
         log.flags[k] = flag
     return log
 

@@ -64,6 +64,9 @@ class ErrorStateFilter:
         self.row = [0] * 7
         self.k = [0] * 7
         self.innov = [0, 0, 0]
+        self.nis = [256, 256, 256]    # running mean of (innov^2 - P_vv) / R per axis, Q8
+        self.rs = [256, 256, 256]     # its clip to 1..fix_noise_max: the scale of R, Q8
+        self.re = [0, 0, 0]           # R scaled, (mm/s)^2 Q8
         self.since_fix_us = 0
         self.was_fix = True
         self.rejected_run = 0
@@ -175,12 +178,14 @@ class ErrorStateFilter:
             self.since_fix_us += dt_us
         if fix:
             innov = self.innov
+            re = self.re
             chi = 0
             for i in range(3):
+                re[i] = mul(r[i], self.rs[i], 8)
                 d = _sat(z[i] - self.v[i], _V29)
                 innov[i] = d
                 mm = _sat(div(d, 1000, 0), _C30)
-                c = div(mm * mm, p[8 * i] + rshift(r[i], 4), 12)
+                c = div(mm * mm, p[8 * i] + rshift(re[i], 4), 12)
                 chi += c if c < 0x10000000 else 0x10000000
             if chi > s.gate_q8 and self.since_fix_us < s.regate_us \
                     and self.rejected_run < s.regate_count:
@@ -193,11 +198,25 @@ class ErrorStateFilter:
                         x = (mm * mm) << 4 if mm * mm < 0x2000000 else _V29
                         p[8 * i] = _V29 if p[8 * i] > _V29 - x else p[8 * i] + x
                 self.rejected_run = 0
+                if s.fix_noise_n:           # the fixes' noise from their innovations
+                    nis = self.nis
+                    for i in range(3):
+                        mm = _sat(div(innov[i], 1000, 0), 8191)
+                        den = rshift(r[i], 4)           # R, Q4 (mm/s)^2
+                        x = 0
+                        if den > 0:
+                            x = div((mm * mm << 4) - p[8 * i], den, 8)
+                            x = 0 if x < 0 else (25600 if x > 25600 else x)   # 0..100
+                        nis[i] += div(x - nis[i], s.fix_noise_n, 0)
+                        y = nis[i]
+                        y = 256 if y < 256 else (s.fix_noise_max_q8 if y > s.fix_noise_max_q8 else y)
+                        self.rs[i] = y
+                        re[i] = mul(r[i], y, 8)
                 row = self.row
                 k = self.k
                 ph = self.ph
                 for i in range(3):          # eq. 13, one axis at a time
-                    S = p[8 * i] + rshift(r[i], 4)
+                    S = p[8 * i] + rshift(re[i], 4)
                     if S <= 0:
                         continue
                     d = _sat(z[i] - self.v[i], _V29)
