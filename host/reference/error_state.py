@@ -161,7 +161,7 @@ def run_filter(t, a, z, z_var, fix, R_ws, f_world, params=None, es=None, extra_v
                 rejected_run = 0
                 if es.fix_noise_n:
                     pvv = P[[0, 1, 2], [0, 1, 2]]
-                    ratio = np.clip((innov * innov - pvv) / z_var[k], 0.0, 100.0)
+                    ratio = np.clip((innov * innov - pvv) / z_var[k], 0.0, es.fix_noise_max)
                     nis += (ratio - nis) / es.fix_noise_n
                     r_scale = np.clip(nis, 1.0, es.fix_noise_max)
                     rk = z_var[k] * r_scale

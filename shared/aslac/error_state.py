@@ -206,7 +206,8 @@ class ErrorStateFilter:
                         x = 0
                         if den > 0:
                             x = div((mm * mm << 4) - p[8 * i], den, 8)
-                            x = 0 if x < 0 else (25600 if x > 25600 else x)   # 0..100
+                            mx = s.fix_noise_max_q8  # one fix moves the mean by <= max / n
+                            x = 0 if x < 0 else (mx if x > mx else x)
                         nis[i] += div(x - nis[i], s.fix_noise_n, 0)
                         y = nis[i]
                         y = 256 if y < 256 else (s.fix_noise_max_q8 if y > s.fix_noise_max_q8 else y)
