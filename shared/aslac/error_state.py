@@ -12,7 +12,8 @@ Covariance units (P is a full symmetric 7x7, row-major, Q4 of the product of the
   so sigma_v <= 5.8 m/s, sigma_phi <= 0.177 rad, sigma_b <= 0.72 m/s^2 (the defaults start at
   3 m/s (a moving start), 0.05 rad and 0.2 m/s^2). Per-sample noise: q_acc 144, q_phi 1546,
   q_b 256 (Q4 units at 100 Hz), far above the 1-LSB rounding of the products.
-  B_v,phi = C_um dt 2^-15 / 1000 mm/s per unit (Q30), B_v,b = -dt / 8 (Q30).
+  B_v,phi = C_um dt 2^-15 / 1000 mm/s per unit, B_v,b = -dt / 8, both Q20 (3e-4 relative
+  resolution at 1 g and 10 ms; below 2^15, mul's cheaper one-small-operand path, up to ~10 g).
   Gains K = P_ji / S in Q20 (|K| < 1024 units per mm/s: the largest, phi on v, is
   sigma_phi / sigma_v ~ 330 with a converged v).
 Cost: ~90 multiplies per prediction, ~100 per fix sample (against ~12 / ~20 per axis pair in
@@ -59,7 +60,8 @@ class ErrorStateFilter:
         self.pvv = [0, 0, 0]          # (mm/s)^2 Q8, for the stride filter and sigma_v
         self._pvv()
         self.c = [0] * 9              # [f_w x] M, um/s^2 per rad
-        self.bm = [0] * 9             # B_v,phi for this step, Q30
+        self.bm = [0] * 9             # B_v,phi for this step, Q20 (below 2^15 up to ~10 g: the
+                                      # one-small-operand path of mul)
         self.t = [0] * 12             # T = P_VX + B P_XX (3 x 4)
         self.row = [0] * 7
         self.k = [0] * 7
@@ -119,27 +121,27 @@ class ErrorStateFilter:
             c = self.c
             bm = self.bm
             for j in range(9):
-                bm[j] = div(mul(c[j], dt_q30, 25), 1000, 10)
-            bb = -rshift(dt_q30, 3)
+                bm[j] = div(mul(c[j], dt_q30, 25), 1000, 0)
+            bb = -rshift(dt_q30, 13)
             t = self.t
             for i in range(3):        # T = P_VX + B P_XX
                 for j in range(4):
                     x = p[7 * i + 3 + j]
                     for k in range(3):
-                        x += mul(bm[3 * i + k], p[7 * (3 + k) + 3 + j], 30)
+                        x += mul(bm[3 * i + k], p[7 * (3 + k) + 3 + j], 20)
                     if i == 2:
-                        x += mul(bb, p[45 + j], 30)
+                        x += mul(bb, p[45 + j], 20)
                     t[4 * i + j] = _sat(x, _V29)
             for i in range(3):        # P_VV += P_VX B^T + B T^T (i <= l), then P_VX = T
                 for l in range(i, 3):
                     x = p[7 * i + l]
                     for k in range(3):
-                        x += mul(p[7 * i + 3 + k], bm[3 * l + k], 30) \
-                            + mul(bm[3 * i + k], t[4 * l + k], 30)
+                        x += mul(p[7 * i + 3 + k], bm[3 * l + k], 20) \
+                            + mul(bm[3 * i + k], t[4 * l + k], 20)
                     if l == 2:
-                        x += mul(p[7 * i + 6], bb, 30)
+                        x += mul(p[7 * i + 6], bb, 20)
                     if i == 2:
-                        x += mul(bb, t[4 * l + 3], 30)
+                        x += mul(bb, t[4 * l + 3], 20)
                     x = _sat(x, _V29)
                     p[7 * i + l] = x
                     p[7 * l + i] = x
