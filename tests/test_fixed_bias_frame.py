@@ -202,7 +202,7 @@ def test_fixed_pelvis_frame_tracks_the_float_pelvis_frame(uturn):
     assert float(np.sqrt(np.mean((dfx - dfl) ** 2))) < 0.5 * eff
 
 
-def test_pelvis_frame_vm_byte_identical_and_heap_locked(uturn, vm):
+def test_pelvis_frame_vm_byte_identical_and_heap_locked(uturn, vm):   # vm: skips without the VM
     from host.engines import fixed, micropython, vmcheck
     from host.reference import pipeline
     po = pipeline.PipelineOptions(bias_frame="pelvis")
@@ -213,24 +213,13 @@ def test_pelvis_frame_vm_byte_identical_and_heap_locked(uturn, vm):
     a = fixed.run_counts(sv, cv, raw[k0:k0 + n], t_us[k0:k0 + n])
     b = micropython.run_counts(sv, cv, raw[k0:k0 + n], t_us[k0:k0 + n])
     assert a == b
-    code = vmcheck.setup_code(sv, cv) + vmcheck._CODE % {"warm": 50}
-    blob = micropython.pack_counts(raw[k0:k0 + 300], t_us[k0:k0 + 300])
-    res = vm.run(code, inputs={micropython.IN_PATH: blob})
-    res.check()
-    line = [x for x in res.stdout.splitlines() if x.startswith("RESULT")][-1].split()
-    assert int(line[1]) == 0, line            # bytes allocated over 125 steps
-    assert line[3] == "None" and int(line[4]) == 125, line   # heap_lock()ed steps, no MemoryError
+    r = vmcheck.heap_and_time(uturn, n=300, warm=50, options=po, start=k0)
+    assert r["bytes"] == 0, r                 # bytes allocated over 125 steps
+    assert r["locked_error"] is None and r["locked_steps"] == 125, r   # heap_lock()ed, no MemoryError
 
 
 def test_full_scale_inputs_with_the_pelvis_frame():
     from tests import test_fixed_bounds as tb
     a = tb._aslac(_settings())
-    rows = tb._inputs(800, seed=2)
-    for k, (raw, t) in enumerate(rows):
-        if k == 400:
-            tb._long_run_counters(a)
-        a.step(raw, t)
-        bad = []
-        tb._walk(a, "a", set(), bad)
-        assert not bad, (k, bad[:5])
+    tb.full_scale_run(a, 800, seed=2)
     assert a.vel.turned                       # the heading was defined and turns were taken

@@ -97,18 +97,23 @@ def _long_run_counters(a):
     a.steps = 65535
 
 
-@pytest.mark.parametrize("method", ["default", "paper"])
-def test_full_scale_inputs_keep_every_state_value_small(method):
-    a = _aslac(_paper_settings() if method == "paper" else None)
-    assert (a.chain is not None) == (method == "default")     # the chain state is walked too
-    rows = _inputs(1200)
-    for k, (raw, t) in enumerate(rows):
-        if k == 600:
+def full_scale_run(a, n, seed=1):
+    """Step `a` through n full-scale samples (the 24 h counters set half way), checking after
+    every step that each state value stays inside the small-int range."""
+    for k, (raw, t) in enumerate(_inputs(n, seed)):
+        if k == n // 2:
             _long_run_counters(a)
         a.step(raw, t)
         bad = []
         _walk(a, "a", set(), bad)
         assert not bad, (k, bad[:5])
+
+
+@pytest.mark.parametrize("method", ["default", "paper"])
+def test_full_scale_inputs_keep_every_state_value_small(method):
+    a = _aslac(_paper_settings() if method == "paper" else None)
+    assert (a.chain is not None) == (method == "default")     # the chain state is walked too
+    full_scale_run(a, 1200)
     # still finite and meaningful: flags name the condition, sigma grew but is capped
     assert a.flags & (4 | 8 | 16)
     assert a.stride.mm[0] > 160000000      # the 24 h position survived (no wrap, no reset)

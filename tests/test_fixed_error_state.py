@@ -127,7 +127,7 @@ def test_fixed_error_state_tracks_the_float_error_state(runjump):
     assert eff > 5 * d["vel_rms_mps"], (eff, d)     # the option matters more than the rounding
 
 
-def test_error_state_vm_byte_identical_and_heap_locked(runjump, vm):
+def test_error_state_vm_byte_identical_and_heap_locked(runjump, vm):   # vm: skips without the VM
     from host.engines import fixed, micropython, vmcheck
     from host.reference import pipeline
     po = pipeline.PipelineOptions(error_state=True)
@@ -137,23 +137,12 @@ def test_error_state_vm_byte_identical_and_heap_locked(runjump, vm):
     a = fixed.run_counts(sv, cv, raw[k0:k0 + n], t_us[k0:k0 + n])
     b = micropython.run_counts(sv, cv, raw[k0:k0 + n], t_us[k0:k0 + n])
     assert a == b
-    code = vmcheck.setup_code(sv, cv) + vmcheck._CODE % {"warm": 50}
-    blob = micropython.pack_counts(raw[k0:k0 + 300], t_us[k0:k0 + 300])
-    res = vm.run(code, inputs={micropython.IN_PATH: blob})
-    res.check()
-    line = [x for x in res.stdout.splitlines() if x.startswith("RESULT")][-1].split()
-    assert int(line[1]) == 0, line            # bytes allocated over 125 steps
-    assert line[3] == "None" and int(line[4]) == 125, line   # heap_lock()ed steps, no MemoryError
+    r = vmcheck.heap_and_time(runjump, n=300, warm=50, options=po, start=k0)
+    assert r["bytes"] == 0, r                 # bytes allocated over 125 steps
+    assert r["locked_error"] is None and r["locked_steps"] == 125, r   # heap_lock()ed, no MemoryError
 
 
 def test_full_scale_inputs_with_the_error_state():
     from tests import test_fixed_bounds as tb
     a = tb._aslac(_settings())
-    rows = tb._inputs(800, seed=3)
-    for k, (raw, t) in enumerate(rows):
-        if k == 400:
-            tb._long_run_counters(a)
-        a.step(raw, t)
-        bad = []
-        tb._walk(a, "a", set(), bad)
-        assert not bad, (k, bad[:5])
+    tb.full_scale_run(a, 800, seed=3)

@@ -55,12 +55,14 @@ print('RESULT', m1 - m0, (n - WARM) // 2, err, r, time.ticks_diff(t1, t0))
 """
 
 
-def heap_and_time(rec, n=400, warm=50):
-    """Run the first n samples of rec in the VM; returns the measured figures (dict)."""
+def heap_and_time(rec, n=400, warm=50, options=None, start=0):
+    """Run n samples of rec from sample `start` in the VM, with the settings made from
+    `options` (host.reference PipelineOptions; default: the defaults); returns the measured
+    figures (dict)."""
     from tools import mpvm
-    rec, sv, cv, raw, t_us = fixed.prepare(rec)
-    n = min(n, len(t_us))
-    blob = micropython.pack_counts(raw[:n], t_us[:n])
+    rec, sv, cv, raw, t_us = fixed.prepare(rec, options)
+    n = min(n, len(t_us) - start)
+    blob = micropython.pack_counts(raw[start:start + n], t_us[start:start + n])
     code = setup_code(sv, cv) + _CODE % {"warm": warm}
     res = mpvm.run(code, inputs={micropython.IN_PATH: blob})
     res.check()
