@@ -27,6 +27,7 @@ the RTS pass of rts_smooth is exact for it. Gate and re-lock as velocity.run_fil
 """
 import numpy as np
 
+from host.reference.kinematics import skew
 from host.reference.velocity import FIX, FIX_REJECTED, FilterParams
 
 N_STATE = 7
@@ -83,14 +84,9 @@ def coupling(R_ws, f_world):
     """(N,3,4) d(acceleration error)/d(phi, b_z) of eq. 1': [[f_w x] R, -e_z]; zero where the
     frame or the specific force is not finite (a bad sample is held by the caller anyway)."""
     R = np.asarray(R_ws, float)
-    f = np.asarray(f_world, float)
     n = len(R)
-    S = np.zeros((n, 3, 3))
-    S[:, 0, 1], S[:, 0, 2] = -f[:, 2], f[:, 1]
-    S[:, 1, 0], S[:, 1, 2] = f[:, 2], -f[:, 0]
-    S[:, 2, 0], S[:, 2, 1] = -f[:, 1], f[:, 0]
     C = np.zeros((n, 3, 4))
-    C[:, :, 0:3] = np.einsum("nij,njk->nik", S, R)
+    C[:, :, 0:3] = np.einsum("nij,njk->nik", skew(f_world), R)
     C[:, 2, 3] = -1.0
     ok = np.all(np.isfinite(C.reshape(n, -1)), axis=1)
     C[~ok] = 0.0

@@ -19,23 +19,13 @@ Covariance units (P is a full symmetric 7x7, row-major, Q4 of the product of the
 Cost: ~90 multiplies per prediction, ~100 per fix sample (against ~12 / ~20 per axis pair in
 velocity.VelocityFilter).
 """
+from shared.aslac.velocity import FIX, FIX_REJECTED, _sat
 from shared.compat import const
 from shared.fx import div, mul, rshift
-
-FIX = const(1)
-FIX_REJECTED = const(64)
 
 _V29 = const(0x1FFFFFFF)
 _CAP = const(0x20000000)
 _C30 = const(30000)
-
-
-def _sat(x, lim):
-    if x > lim:
-        return lim
-    if x < -lim:
-        return -lim
-    return x
 
 
 class ErrorStateFilter:
