@@ -148,7 +148,7 @@ def run_filter(t, a, z, z_var, fix, R_ws, f_world, params=None, es=None, extra_v
             innov = z[k] - x[0:3]
             pvv = P[[0, 1, 2], [0, 1, 2]]
             chi2 = float(np.sum(innov * innov / (pvv + rk))) / 3.0
-            if chi2 > gate2 and (t[k] - t_last_fix) < p.regate_s and rejected_run < p.regate_count:
+            if p.rejects(chi2, t[k] - t_last_fix, rejected_run):
                 flag |= FIX_REJECTED
                 rejected_run += 1
             else:

@@ -89,6 +89,12 @@ class FilterParams:
         self.gate_sigma = gate_sigma
         self.regate_s = regate_s
         self.regate_count = int(regate_count)
+
+    def rejects(self, chi2, since_fix_s, rejected_run):
+        """The innovation gate: chi2 (mean over the axes) is beyond gate_sigma^2, and the filter
+        has had a fix within regate_s and fewer than regate_count rejections in a row."""
+        return (chi2 > self.gate_sigma ** 2 and since_fix_s < self.regate_s
+                and rejected_run < self.regate_count)
         self.v0_sigma_m_s = v0_sigma_m_s
 
 
@@ -195,8 +201,7 @@ def run_filter(t, a, z, z_var, fix, params=None, q_scale=None, extra_var=None, h
             rk = zv_l[k]
             innov = [zk[i] - v[i] for i in range(3)]
             chi2 = sum(innov[i] * innov[i] / (pvv[i] + rk[i]) for i in range(3)) / 3.0
-            if (chi2 > gate2 and (t[k] - t_last_fix) < p.regate_s
-                    and rejected_run < p.regate_count):
+            if p.rejects(chi2, t[k] - t_last_fix, rejected_run):
                 flag |= FIX_REJECTED
                 rejected_run += 1
             else:
