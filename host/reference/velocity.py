@@ -89,13 +89,13 @@ class FilterParams:
         self.gate_sigma = gate_sigma
         self.regate_s = regate_s
         self.regate_count = int(regate_count)
+        self.v0_sigma_m_s = v0_sigma_m_s
 
     def rejects(self, chi2, since_fix_s, rejected_run):
         """The innovation gate: chi2 (mean over the axes) is beyond gate_sigma^2, and the filter
         has had a fix within regate_s and fewer than regate_count rejections in a row."""
         return (chi2 > self.gate_sigma ** 2 and since_fix_s < self.regate_s
                 and rejected_run < self.regate_count)
-        self.v0_sigma_m_s = v0_sigma_m_s
 
 
 # flag bits written by run_filter
