@@ -138,3 +138,47 @@ def test_frozen_insole_flagged_but_silent_swing_is_not():
     assert not np.any(res.flat[k + 110:k + 300])      # no kinematic update from a stuck insole
     late = t > t[k] + 4.0
     assert np.mean(res.phase[late] == truth[late]) > 0.9
+
+
+def _shank_gyro(truth, static, swing_rad_s=4.0, seed=0):
+    """(N,3) rad/s: the shank turns at swing_rad_s about its flexion axis in swing, slower
+    (0.8 rad/s) in stance, and sways by a few hundredths of a rad/s while standing."""
+    rng = np.random.default_rng(seed)
+    g = rng.normal(scale=0.02, size=(len(truth), 3))
+    g[:, 2] += np.where(truth == SWING, swing_rad_s, 0.8)
+    g[static, 2] = rng.normal(scale=0.03, size=static.sum())
+    return g
+
+
+def test_preloaded_insole_learns_every_baseline_in_swing():
+    # every FSR reads 0.10 (0.30) of full scale unloaded, a shoe laced tight on the insole: no
+    # sensor ever drops below `off`, so none shows the others the gait. Without the shank gyro
+    # the foot stays "flat" in every swing; with it each baseline is learnt in the first swing
+    t, x, truth, static = synthetic_insole(seed=7)
+    g = _shank_gyro(truth, static)
+    late = t > 3.0 + 2 * 1.1
+    clean = detect_contact(x, RATE, static_mask=static, gyr_shank=g)
+    for offset, gain in ((0.10, 0.8), (0.30, 0.6)):
+        xp = np.clip(offset + gain * x, 0.0, 1.0)
+        blind = detect_contact(xp, RATE, static_mask=static)
+        assert np.mean(blind.flat[late & (truth == SWING)]) > 0.9     # the failure it fixes
+        res = detect_contact(xp, RATE, static_mask=static, gyr_shank=g)
+        np.testing.assert_allclose(res.baseline[-1], offset + gain * clean.baseline[-1],
+                                   atol=0.01)
+        assert np.mean(res.phase[late] == truth[late]) > 0.93
+        assert np.array_equal(res.flat[late], clean.flat[late])
+        assert not np.any(res.flat[late & (truth == SWING)])
+
+
+def test_swing_rule_leaves_standing_after_walking_flat():
+    # 40 s standing after two strides loads mid / met 1 less than half as much as a stride;
+    # with the shank still that is standing, not an offset: the foot stays flat throughout
+    t, x, truth, static = synthetic_insole(seed=3, strides=2)
+    stand = np.tile(x[10], (4000, 1)) + np.random.default_rng(0).normal(scale=0.004,
+                                                                          size=(4000, 4))
+    x2 = np.vstack([x, stand])
+    st2 = np.concatenate([static, np.zeros(4000, bool)])
+    tr2 = np.concatenate([truth, np.full(4000, FOOT_FLAT)])
+    g = _shank_gyro(tr2, st2 | (np.arange(len(x2)) >= len(x)))
+    res = detect_contact(x2, RATE, static_mask=st2, gyr_shank=g)
+    assert np.all(res.flat[len(x) + 10:])

@@ -143,6 +143,8 @@ def settings_values(rate_hz=100.0, options=None):
         "att_max_q20": int(round(es.att_max_rad * (1 << 20))),
         "fix_noise_n": int(es.fix_noise_n),
         "fix_noise_max_q8": int(round(es.fix_noise_max * 256)),
+        "swing_c": (1 << 30) - 1 if cp.swing_rad_s is None else
+        int(math.floor(cp.swing_rad_s / GYRO_SCALE)),
     }
     missing = [f for f in fset.FIELDS if f not in v]
     if missing:

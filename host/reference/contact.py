@@ -11,7 +11,12 @@ adaptive thresholds, causally, sample by sample:
             pull it up); starts at 0 (the format says "near 0 when unloaded"). A sensor loaded
             for stuck_s while another sensor of the foot unloads within that time (gait)
             and that fell below its `on` threshold meanwhile has an offset above its baseline:
-            the minimum since it loaded becomes its baseline.
+            the minimum since it loaded becomes its baseline. A preloaded insole (every
+            sensor reads an offset, so none drops below `off` to show the others the gait):
+            a sensor loaded for stuck_s while the shank turns faster than swing_rad_s
+            (about its largest axis: the foot is in the air) takes that reading as its
+            baseline, unless it is within 2 min_range of its loaded level (a short). Not from the FSRs alone: standing after walking loads a sensor less
+            than half as much as a stride does, as an offset would look.
   level     loaded level: follows the smoothed signal up at once, down with loaded_tau_s, only
             while loaded; starts at baseline + init_range, learnt in the static standing period.
   on / off  baseline + on_frac / off_frac of (level - baseline), at least min_range apart:
@@ -70,6 +75,8 @@ class ContactParams:
     baseline_tau_s: float = 2.0
     loaded_tau_s: float = 20.0
     stuck_s: float = 1.5                # loaded this long while another sensor cycles: offset
+    swing_rad_s: float = 2.5            # shank turning faster (largest axis): foot in the air
+                                        # (offsets of a preloaded insole are learnt then)
     flat_min_s: float = 0.04            # phase 2 must last this long before `flat` (see below)
     flat_max_shank_rate_rad_s: float = None   # optional ankle-still confirmation (off)
     never_flat_s: float = 3.0           # NO_FLAT after this long loaded without a flat phase
@@ -115,6 +122,10 @@ def detect_contact(fsr, rate_hz, static_mask=None, params=None, t=None, gyr_shan
     shank_rate = None
     if gyr_shank is not None and p.flat_max_shank_rate_rad_s is not None:
         shank_rate = np.linalg.norm(np.asarray(gyr_shank, float), axis=1).tolist()
+    swing = [False] * n         # the shank turns faster than swing_rad_s about some axis
+    if gyr_shank is not None and p.swing_rad_s is not None:
+        g = np.nan_to_num(np.abs(np.asarray(gyr_shank, float)), nan=0.0)
+        swing = (g.max(axis=1) > p.swing_rad_s).tolist()
 
     phase = np.zeros(n, dtype=np.int64)
     flat = np.zeros(n, dtype=bool)
@@ -175,6 +186,14 @@ def detect_contact(fsr, rate_hz, static_mask=None, params=None, t=None, gyr_shan
                     loaded[i] = True
                     level[i] = max(level[i], s) if started else max(s, base[i] + p.min_range)
             span = max(level[i] - base[i], p.min_range)
+            if (swing[k] and loaded[i] and since_unloaded[i] > p.stuck_s and not st_l[k]
+                    and s < level[i] - 2.0 * p.min_range):
+                # loaded for stuck_s while the shank swings, below its loaded level: the foot
+                # is in the air and this is the sensor's unloaded level (an FSR with an
+                # offset; a preloaded insole, where no sensor drops below `off` to teach the
+                # others). At its loaded level it is a short, left to _Evidence.
+                base[i] = s
+                span = max(level[i] - base[i], p.min_range)
             on = base[i] + p.on_frac * span
             off = base[i] + p.off_frac * span
             if loaded[i]:

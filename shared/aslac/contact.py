@@ -1,7 +1,8 @@
 """Foot contact from the four FSRs in fixed point: port of host/reference/contact.py.
 
     c = Contact(settings)
-    c.update(raw, at, static, gains)   # raw[at:at+4] = heel, lat_mid, met1, hallux ADC counts
+    c.update(raw, at, static, gains, swing)   # raw[at:at+4] = heel, lat_mid, met1, hallux ADC
+                                              # counts; swing: the shank gyro above swing_c
     c.flat, c.phase, c.loaded[i], c.flags
 
 Per-sensor adaptive thresholds with hysteresis as the float reference: smoothed signal,
@@ -9,7 +10,8 @@ baseline (unloaded level) and level (loaded level) in counts Q8 (65535 * 2^8 < 2
 threshold on = base + on_frac * span, unload threshold off = base + off_frac * span. Phase
 0 swing, 1 heel strike, 2 foot flat, 3 heel rise; flat = phase 2 held for flat_min_us (or the
 declared static start while the insole is loaded). A sensor stuck loaded while the others
-cycle learns its offset as baseline (stuck_us).
+cycle learns its offset as baseline (stuck_us), and so does one loaded for stuck_us while the
+shank swings (every sensor offset: a preloaded insole).
 
 A dead sensor (never loaded) or a stuck one (never unloaded) in _BAD_CYCLES gait cycles in a row
 of the other good sensors (stance start to stance start) is left out (self.bad[i], flags
@@ -46,7 +48,7 @@ class Contact:
         self.smooth = [0, 0, 0, 0]
         self.loaded = [False, False, False, False]
         self.last = [-1, -1, -1, -1]
-        self.min_loaded = [0, 0, 0, 0]           # counts Q8, lowest smoothed value while loaded
+        self.min_loaded = [_CAP, _CAP, _CAP, _CAP]   # counts Q8, lowest smoothed value while loaded
         self.since_unloaded = [0, 0, 0, 0]       # us loaded without a break
         self.started = False
         self.flat_us = 0
@@ -64,7 +66,7 @@ class Contact:
         self.bad = [False, False, False, False]  # dead or stuck: left out of the phase
         self.degraded = False
 
-    def update(self, raw, at, static, gn):
+    def update(self, raw, at, static, gn, swing=False):
         s = self.s
         fk = 0
         dt = gn.dt_us
@@ -111,6 +113,15 @@ class Contact:
             span = level[i] - base[i]
             if span < min_range:
                 span = min_range
+            if (swing and loaded[i] and self.since_unloaded[i] > s.stuck_us and not static
+                    and sm < level[i] - (min_range << 1)):
+                # loaded for stuck_us while the shank swings, below its loaded level: the foot
+                # is in the air, this is its unloaded level (an offset; a preloaded insole,
+                # where none unloads). At its loaded level it is a short (_evidence).
+                base[i] = sm
+                span = level[i] - sm
+                if span < min_range:
+                    span = min_range
             on = base[i] + mul(s.on_q15, span, 15)
             if loaded[i]:
                 if sm < base[i] + mul(s.off_q15, span, 15):

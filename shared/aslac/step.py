@@ -184,7 +184,10 @@ class Aslac:
         mrotate_wide_into(wp, ms[0], self.orient[0].w)
         # contact and the fix decision
         c = self.contact
-        c.update(raw, _FSR_AT, static, gn)
+        sw = s.swing_c             # the shank gyro (raw counts) above swing_c on some axis
+        c.update(raw, _FSR_AT, static, gn,
+                 raw[21] > sw or raw[21] < -sw or raw[22] > sw or raw[22] < -sw
+                 or raw[23] > sw or raw[23] < -sw)
         if c.degraded:
             flags |= FSR_DEGRADED
         fix = c.flat
