@@ -145,6 +145,7 @@ def settings_values(rate_hz=100.0, options=None):
         "fix_noise_max_q8": int(round(es.fix_noise_max * 256)),
         "swing_c": (1 << 30) - 1 if cp.swing_rad_s is None else
         int(math.floor(cp.swing_rad_s / GYRO_SCALE)),
+        "short_gap_us": int(round(op.short_gap_s * 1e6)),
     }
     missing = [f for f in fset.FIELDS if f not in v]
     if missing:

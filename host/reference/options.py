@@ -19,7 +19,6 @@ class PipelineOptions:
       (soft tissue ringing after impacts; kinematics.rate_roughness), beyond the paper.
     bad_accel_m_s2: acceleration a saturated/frozen pelvis sample may hide (widens sigma_v);
       such samples and gaps keep the velocity instead of integrating an unknown acceleration.
-    gap_accel_m_s2: typical acceleration during dropped samples (widens sigma_v over a gap).
     sensor_delay_s: group delay of the IMUs' anti-alias filters (datasheet: a 2nd-order low-pass
       at fc delays by sqrt(2)/(2 pi fc), 9 ms at 25 Hz); the output is advanced by it.
     moving_start_sigma_m_s: initial velocity 1-sigma when the recording does not open with the
@@ -55,7 +54,7 @@ class PipelineOptions:
     def __init__(self, bias_mode="state", smooth=False, chain_heading=True,
                  chain_heading_tau_s=2.0, even_ground=True, static_is_fix=True,
                  dead_reckoning_s=2.0, still_rad_s=0.3, wobble_weighting=False, bad_accel_m_s2=50.0,
-                 moving_start_sigma_m_s=3.0, sensor_delay_s=0.0, gap_accel_m_s2=5.0,
+                 moving_start_sigma_m_s=3.0, sensor_delay_s=0.0,
                  mag_hard_iron=True, chain_reference="pelvis", pelvis_tau_acc_s=10.0,
                  bias_frame="world", still_fix_s=0.25, filter=None,
                  noise=None, progress=None, error_state="auto", error_state_params=None,
@@ -73,7 +72,6 @@ class PipelineOptions:
         self.bad_accel_m_s2 = bad_accel_m_s2
         self.moving_start_sigma_m_s = moving_start_sigma_m_s
         self.sensor_delay_s = sensor_delay_s
-        self.gap_accel_m_s2 = gap_accel_m_s2
         self.mag_hard_iron = mag_hard_iron
         self.chain_reference = chain_reference
         self.pelvis_tau_acc_s = pelvis_tau_acc_s

@@ -319,7 +319,11 @@ class OrientationFilter:
         wx, wy, wz = g[0] - self.bias[0], g[1] - self.bias[1], g[2] - self.bias[2]
         rate = math.sqrt(wx * wx + wy * wy + wz * wz)
         ang = rate * dt
-        if (self.recover_pending or gyr_sat or flags & GAP and ang > math.radians(p.recover_deg)):
+        # a gap up to short_gap_s is integrated through: its trapezoid is off by less than the
+        # fast recovery's own error in gait (3-4 deg of acceleration in the tilt, the heading
+        # pulled onto the field for recover_mag_s); a longer one may hide any rotation
+        lost = flags & GAP and dt > p.short_gap_s and ang > math.radians(p.recover_deg)
+        if self.recover_pending or gyr_sat or lost:
             self.recover_time = p.recover_s      # the attitude may be off: re-converge fast
             self.recover_mag_time = p.recover_mag_s
             self.recover_pending = False

@@ -110,6 +110,8 @@ class OrientationParams:
     # the heading is re-set from the next accepted magnetometer sample.
     init_mean_s: float = 1.0
     recover_deg: float = 2.0
+    short_gap_s: float = 0.1            # a gap up to this long is integrated through, never
+                                        # recovered from (its trapezoid is good to a degree)
     recover_s: float = 4.0
     recover_mag_s: float = 10.0
     tau_acc_recover_s: float = 1.0

@@ -20,7 +20,9 @@ Output flag bits (column `flags`):
 Bad input (saturated, frozen, non-finite, recovering; issue 4 "Bad input") is handled as the
 fixed-point step (shared/aslac/step.py) does: no kinematic fix while any IMU is bad, the
 pelvis velocity held (not integrated) with sigma widened by bad_accel_m_s2 while the pelvis is
-bad, and the chain-heading average held.
+bad, and the chain-heading average held. Dropped samples (GAP) are integrated through by the
+trapezoid between the gap's two ends, sigma widened by half the change of the acceleration
+across the missing time (tests/test_gaps_dropped.py).
 """
 import copy
 
@@ -142,9 +144,11 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
     contact = fix.copy()            # foot flat, whether or not the fix can be used
     extra_var = np.zeros(n)
     dt = np.diff(t, prepend=t[0])
-    # across a gap the acceleration is unknown: hold the velocity, widen it by gap_accel_m_s2
-    hold = dt > 1.5 * float(np.median(dt[1:])) if n > 2 else np.zeros(n, dtype=bool)
-    extra_var[hold] = (opts.gap_accel_m_s2 * dt[hold]) ** 2
+    # across a gap the acceleration is known only at its two ends: the trapezoid between them
+    # is integrated (as the board does); the velocity is widened below, once eq. 1 is known
+    nominal = float(np.median(dt[1:])) if n > 2 else 0.0
+    gap = dt > 1.5 * nominal if n > 2 else np.zeros(n, dtype=bool)
+    hold = np.zeros(n, dtype=bool)
     if bad is not None:
         for seg in SEGMENTS:
             if seg in bad:
@@ -162,6 +166,9 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
     a = velocity.root_acceleration(t, f_world, np.tile(np.eye(3), (n, 1, 1)), omega["pelvis"],
                                    r_world, g_m_s2)                               # eq. 1
     a = velocity.finite_or(a, 0.0)
+    if gap.any():   # the trapezoid's error: up to half the change of a across the missing time
+        da = np.linalg.norm(np.diff(a, axis=0, prepend=a[:1]), axis=1)
+        extra_var[gap] += (0.5 * da[gap] * (dt[gap] - nominal)) ** 2
     _note(opts, "kinematics", 0.5)
     z = kinematics.kinematic_root_velocity(R_seg, omega, lengths)
     fix &= np.all(np.isfinite(z), axis=1)

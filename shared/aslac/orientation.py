@@ -251,6 +251,9 @@ class Orientation:
             else:
                 g = -g
                 w[i] = -((g * _GYR_HI << 5) + ((g * _GYR_LO >> 9) + 1 >> 1)) - x
+        big = False
+        if flags & GAP and dt > s.short_gap_us:   # shorter: integrated through, no recovery
+            big = mul(norm3(w[0], w[1], w[2]), gn.dt_q30, 20) > s.recover_q30   # > 2 deg
         for i in range(3):
             self._gl[i] = raw[at + 3 + i]
         r2 = 0                                       # |w|^2 in (rad/s Q10)^2, clamped
@@ -263,9 +266,6 @@ class Orientation:
                 x = -16383
             r2 += x * x
         slow = r2 < s.motion_max_rate2_q10
-        big = False
-        if flags & GAP:                              # the angle over a gap: recover beyond 2 deg
-            big = mul(norm3(w[0], w[1], w[2]), gn.dt_q30, 20) > s.recover_q30
         if self.recover_pending or gyr_sat or big:
             self.recover_us = s.recover_us
             self.recover_mag_us = s.recover_mag_us
@@ -274,6 +274,11 @@ class Orientation:
         q28_integrate_into(q, q, mul(w[0], gn.dt_q30, 20), mul(w[1], gn.dt_q30, 20),
                            mul(w[2], gn.dt_q30, 20))
         q28_renorm_into(q, q)
+        if flags & GAP:     # self.w is the rate at this sample (eq. 5, world rates), as the
+            for i in range(3):      # float reference's; the mean of both ends was integrated
+                x = b[i]
+                x = (x >> 5) + 1 >> 1 if x >= 0 else -((-x >> 5) + 1 >> 1)
+                w[i] = mul(raw[at + 3 + i], _GYR_Q30, 10) - x
         # inclination from the low-passed specific force in the gyro frame
         m = self._m
         v = self.v

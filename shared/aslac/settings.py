@@ -65,6 +65,8 @@ FIELDS = (
     "es_min_static_us", "fix_noise_n", "fix_noise_max_q8",
     # contact: a shank gyro axis above this many counts is a swing (an FSR offset is learnt then)
     "swing_c",
+    # orientation: a gap up to this long is integrated through (no recovery)
+    "short_gap_us",
 )
 
 
@@ -77,7 +79,7 @@ DEFAULTS_100HZ = (
     5000, 8192, 1966, 1966, 9830, 2000000, 20000000, 1500000, 40000, 65208, 230400, 640000,
     640000, 4, 150000, 3000000, 1000000, 27648, 1000000, 5, 536870911, 50000, 94372, 109951163,
     109951163, 230400, 100, 2000000, 1, 1, 2, 1, 10240000, 102400, 1, 2000000, 2145, 2145338, 25,
-    0, 2, 42949673, 40960000, 154619, 25600, 209715, 1000000, 50, 4096, 2046,
+    0, 2, 42949673, 40960000, 154619, 25600, 209715, 1000000, 50, 4096, 2046, 100000,
 )
 
 

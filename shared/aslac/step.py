@@ -26,7 +26,7 @@ from shared.aslac.stride import Stride, add_um
 from shared.aslac.velocity import VelocityFilter
 from shared.compat import const
 from shared.fx import div, isqrt, lshift, mul, rshift, sat16, wrap_diff
-from shared.fx_vec import mrotate_wide_into
+from shared.fx_vec import mrotate_wide_into, norm3
 from shared.protocol.encoder import Encoder
 
 # flag bits of the `flags` output column (as host/reference/pipeline.py)
@@ -109,6 +109,7 @@ class Aslac:
         self.was_flat = False
         self.still_n = 0                # samples standing still with an FSR loaded (<= still_fix_n)
         self.pelvis_was_bad = False     # the sample after a bad pelvis sample is held too (trapezoid)
+        self.nominal_q30 = mul(settings.nominal_us, 70368744, 16)   # the sample period, s Q30
         self.contact_bits = 0
         self.quality = 0
         self.flags = 0
@@ -279,6 +280,16 @@ class Aslac:
             extra = lshift(x * x, 8)
             if extra > 0x1FFFFFFF:
                 extra = 0x1FFFFFFF
+        if gn.gap and not first:   # the trapezoid over missing samples is off by up to half
+            ap = vf.a_prev         # the change of a across them (as the float reference)
+            d = self.t1            # scratch: each change held to 2^28 um/s^2 (27 g), norm < 2^29
+            for i in range(3):
+                x = a[i] - ap[i]
+                d[i] = x if -0x10000000 < x < 0x10000000 else (
+                    0x10000000 if x > 0 else -0x10000000)
+            x = mul(norm3(d[0], d[1], d[2]), gn.dt_q30 - self.nominal_q30, 30) // 2000  # mm/s
+            x = lshift(x * x, 8) if x < 16383 else 0x1FFFFFFF
+            extra = extra + x if extra < 0x1FFFFFFF - x else 0x1FFFFFFF
         if self.es:         # eq. 1': the attitude error's coupling for this sample
             vf.couple(m, f)
         elif s.bias_frame:  # bias held in the pelvis heading frame: turned with the pelvis
