@@ -15,8 +15,9 @@ adaptive thresholds, causally, sample by sample:
             sensor reads an offset, so none drops below `off` to show the others the gait):
             a sensor loaded for stuck_s while the shank turns faster than swing_rad_s
             (about its largest axis: the foot is in the air) takes that reading as its
-            baseline, unless it is within 2 min_range of its loaded level (a short). Not from the FSRs alone: standing after walking loads a sensor less
-            than half as much as a stride does, as an offset would look.
+            baseline, unless it is within 2 min_range of its loaded level (a short). Not
+            from the FSRs alone: standing after walking loads a sensor less than half as
+            much as a stride does, as an offset would look.
   level     loaded level: follows the smoothed signal up at once, down with loaded_tau_s, only
             while loaded; starts at baseline + init_range, learnt in the static standing period.
   on / off  baseline + on_frac / off_frac of (level - baseline), at least min_range apart:

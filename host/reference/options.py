@@ -18,7 +18,8 @@ class PipelineOptions:
     wobble_weighting: widen each kinematic fix by the segment rates' high-frequency roughness
       (soft tissue ringing after impacts; kinematics.rate_roughness), beyond the paper.
     bad_accel_m_s2: acceleration a saturated/frozen pelvis sample may hide (widens sigma_v);
-      such samples and gaps keep the velocity instead of integrating an unknown acceleration.
+      such samples keep the velocity instead of integrating an unknown acceleration (dropped
+      samples are integrated through: pipeline.estimate).
     sensor_delay_s: group delay of the IMUs' anti-alias filters (datasheet: a 2nd-order low-pass
       at fc delays by sqrt(2)/(2 pi fc), 9 ms at 25 Hz); the output is advanced by it.
     moving_start_sigma_m_s: initial velocity 1-sigma when the recording does not open with the
