@@ -14,16 +14,13 @@ fault starts, aligned by host.evaluate): fault-free 0.064 m/s RMS; heel zeroed 0
 0.094 from 11 s on, without the fallback 0.59 RMS (no fix at all, 1.0 m/s max); heel shorted
 0.33 RMS (the heel-rise fixes before detection hurt), max 0.31 from 11 s, without 0.69 RMS.
 """
-import copy
 import functools
 
 import numpy as np
 import pytest
 
-from host import evaluate
-from host.engines import fixed
-from host.recording import Recording
 from host.reference import contact, pipeline
+from tests.estimate_common import edited, horizontal_error, run_engine, simulated
 
 FAULT_S = 6.0
 EVIDENCE_S = 4.5        # 3 cycles of the others + the cycle the fault starts in, 1.1 s strides
@@ -33,20 +30,17 @@ FIX = 1
 
 @functools.lru_cache(maxsize=1)
 def _walk():
-    from host.sim import gait_plan, motion
-    from host.sim.record import simulate
+    from host.sim import gait_plan
     seg = gait_plan.Segment
-    m = motion.simulate([seg("stand", 3.0), seg("walk", 20.0, speed_m_s=1.3)], 3)
-    rec, truth, _ = simulate(m, 5)
-    return rec, truth
+    return simulated([seg("stand", 3.0), seg("walk", 20.0, speed_m_s=1.3)], 3, 5)
 
 
 def _faulty(rec, value, until_s=None):
-    t = rec.t - rec.t[0]
-    cols = {k: np.array(v, copy=True) for k, v in rec.columns().items()}
-    cut = (t >= FAULT_S) & (t < (until_s if until_s is not None else np.inf))
-    cols["fsr_heel"][cut] = value
-    return Recording.from_columns(cols, copy.deepcopy(rec.meta), name="heel_fault")
+    end = until_s if until_s is not None else np.inf
+
+    def edit(cols, t):
+        cols["fsr_heel"][(t >= FAULT_S) & (t < end)] = value
+    return edited(rec, "heel_fault", edit)
 
 
 def _no_fallback(monkeypatch):
@@ -56,24 +50,13 @@ def _no_fallback(monkeypatch):
         plain, params=contact.ContactParams(bad_stances=10 ** 9)))
 
 
-def _run(rec, engine):
-    opts = pipeline.PipelineOptions()
-    return pipeline.run(rec, opts) if engine == "float" else fixed.run(rec, options=opts)
-
-
-def _err(cols, truth):
-    """(t from start, horizontal velocity error m/s) against the aligned truth."""
-    a = evaluate.aligned(cols, truth)
-    return a["t"] - a["t"][0], np.linalg.norm((a["v"] - a["v_true"])[:, :2], axis=1)
-
-
 @pytest.fixture(scope="module")
 def runs():
     rec, truth = _walk()
     out = {}
     for name, r in (("clean", rec), ("dead", _faulty(rec, 0.0)), ("short", _faulty(rec, 1.0))):
         for engine in ("float", "fixed"):
-            out[name, engine] = _run(r, engine)
+            out[name, engine] = run_engine(r, engine)
     return out
 
 
@@ -123,14 +106,14 @@ def test_velocity_stays_bounded_and_is_worse_without_the_fallback(runs, monkeypa
     rec, truth = _walk()
     errs = {}
     for engine in ("float", "fixed"):
-        tt, e = _err(runs[fault, engine], truth)
+        tt, e = horizontal_error(runs[fault, engine], truth)
         after = tt > FAULT_S
         errs[engine] = float(np.sqrt(np.mean(e[after] ** 2)))
         assert errs[engine] < rms_max, (engine, errs[engine])
         assert e[tt > FAULT_S + 5.0].max() < late_max, (engine, e[tt > FAULT_S + 5.0].max())
     assert abs(errs["float"] - errs["fixed"]) < 0.01
     _no_fallback(monkeypatch)
-    tt, e = _err(pipeline.run(_faulty(rec, 0.0 if fault == "dead" else 1.0)), truth)
+    tt, e = horizontal_error(pipeline.run(_faulty(rec, 0.0 if fault == "dead" else 1.0)), truth)
     without = float(np.sqrt(np.mean(e[tt > FAULT_S] ** 2)))
     assert without > without_min and without > factor * errs["float"], (without, errs["float"])
 
@@ -152,7 +135,7 @@ def test_normal_definition_again_at_the_first_heel_load(engine):
     t = rec.t - rec.t[0]
     back_s = 14.0
     r = _faulty(rec, 0.0, until_s=back_s)
-    flags = np.asarray(_run(r, engine)["flags"]).astype(int)
+    flags = np.asarray(run_engine(r, engine)["flags"]).astype(int)
     res = contact.detect_contact(r.fsr, rec.rate_hz, static_mask=t < 3.0, t=rec.t)
     first_load = t[np.flatnonzero(res.loaded[:, 0] & (t >= back_s))[0]]
     assert first_load < back_s + 1.2                 # the heel loads within one stride

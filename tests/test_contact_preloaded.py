@@ -16,16 +16,14 @@ walk 0.43 / 0.20 (clean 0.029): the first stance after the static start still re
 its heel rise (no swing yet to learn from), the filter follows those fixes and needs some 4 s to
 recover. Before this rule: 1.75 m/s RMS, 1.95 from 8 s on, the foot flat in every swing.
 """
-import copy
 import functools
 
 import numpy as np
 import pytest
 
-from host import evaluate
-from host.engines import fixed
-from host.recording import FSR_NAMES, Recording
-from host.reference import contact, pipeline
+from host.recording import FSR_NAMES
+from host.reference import contact
+from tests.estimate_common import edited, horizontal_error, run_engine, simulated
 
 PRELOADS = ((0.10, 0.8), (0.30, 0.6))
 LEARNT_S = 5.0          # after the first swing and one more stride
@@ -34,35 +32,24 @@ RECOVERED_S = 8.0       # the velocity after that first stance's wrong fixes
 
 @functools.lru_cache(maxsize=1)
 def _walk():
-    from host.sim import gait_plan, motion
-    from host.sim.record import simulate
+    from host.sim import gait_plan
     seg = gait_plan.Segment
-    m = motion.simulate([seg("stand", 3.0), seg("walk", 12.0, speed_m_s=1.3)], 3)
-    rec, truth, _ = simulate(m, 5)
-    return rec, truth
+    return simulated([seg("stand", 3.0), seg("walk", 12.0, speed_m_s=1.3)], 3, 5)
 
 
 def _preloaded(rec, offset, gain):
-    cols = {k: np.array(v, copy=True) for k, v in rec.columns().items()}
-    for name in FSR_NAMES:
-        cols[name] = np.clip(offset + gain * cols[name], 0.0, 1.0)
-    return Recording.from_columns(cols, copy.deepcopy(rec.meta), name="preloaded")
-
-
-def _err(cols, truth):
-    a = evaluate.aligned(cols, truth)
-    return a["t"] - a["t"][0], np.linalg.norm((a["v"] - a["v_true"])[:, :2], axis=1)
+    def edit(cols, t):
+        for name in FSR_NAMES:
+            cols[name] = np.clip(offset + gain * cols[name], 0.0, 1.0)
+    return edited(rec, "preloaded", edit)
 
 
 @pytest.fixture(scope="module")
 def runs():
-    rec, truth = _walk()
-    out = {}
-    opts = pipeline.PipelineOptions()
-    for key, r in [("clean", rec)] + [(p, _preloaded(rec, *p)) for p in PRELOADS]:
-        out[key, "float"] = pipeline.run(r, opts)
-        out[key, "fixed"] = fixed.run(r, options=opts)
-    return out
+    rec, _ = _walk()
+    return {(key, engine): run_engine(r, engine)
+            for key, r in [("clean", rec)] + [(p, _preloaded(rec, *p)) for p in PRELOADS]
+            for engine in ("float", "fixed")}
 
 
 def _rms(x):
@@ -85,8 +72,8 @@ def test_preloaded_insole_contact_matches_the_clean_one_after_the_first_swing(ru
 @pytest.mark.parametrize("engine", ("float", "fixed"))
 def test_preloaded_insole_velocity(runs, preload, engine):
     _, truth = _walk()
-    t, e = _err(runs[preload, engine], truth)
-    t0, e0 = _err(runs["clean", engine], truth)
+    t, e = horizontal_error(runs[preload, engine], truth)
+    t0, e0 = horizontal_error(runs["clean", engine], truth)
     assert _rms(e0) < 0.05
     # recovered once the first stance's fixes are integrated out: as the clean insole
     assert _rms(e[t > RECOVERED_S]) < _rms(e0[t0 > RECOVERED_S]) + 0.015

@@ -17,50 +17,41 @@ engines (float 0.155, fixed 0.160). Scenario library, 5 % dropped, worst axis ov
 jumpwalk float / fixed 0.068 / 0.068 (0.164 / 0.179; gapless 0.064), loop 0.059 / 0.059
 (0.100 / 0.057; gapless 0.057).
 """
-import copy
 import functools
 
 import numpy as np
 import pytest
 
-from host import evaluate
-from host.engines import fixed
-from host.recording import Recording
-from host.reference import orientation, pipeline
+from host.reference import orientation
 from host.reference.magcal import fit_hard_iron
 from host.sim import gait_plan
+from tests.estimate_common import edited, horizontal_error, run_engine, simulated
 
 DROP = 0.05
 
 
 @functools.lru_cache(maxsize=1)
 def _recs():
-    from host.sim import motion
-    from host.sim.record import simulate
     seg = gait_plan.Segment
     plan = [seg("stand", 4.0), seg("jump", 3 * 2.6, n=3, distance_m=0.9,
                                    extra={"flight_s": 0.38}),
             seg("stand", 0.6), seg("turn", 2.5, turn_rad=np.pi), seg("walk", 6.0, speed_m_s=1.2)]
-    m = motion.simulate(plan, 4)
-    rec, truth, _ = simulate(m, 6)
+    rec, truth = simulated(plan, 4, 6)
     keep = np.random.default_rng(0).random(len(rec.t)) > DROP
     keep[:5] = True
-    cols = {k: np.asarray(v)[keep] for k, v in rec.columns().items()}
-    dropped = Recording.from_columns(cols, copy.deepcopy(rec.meta), name="dropped")
-    return rec, dropped, keep, truth
+    return rec, edited(rec, "dropped", lambda cols, t: keep), keep, truth
 
 
 @pytest.fixture(scope="module")
 def runs():
-    rec, dropped, _, truth = _recs()
-    opts = pipeline.PipelineOptions()
-    return {(name, eng): (pipeline.run(r, opts) if eng == "float" else fixed.run(r, options=opts))
+    rec, dropped, _, _ = _recs()
+    return {(name, eng): run_engine(r, eng)
             for name, r in (("clean", rec), ("dropped", dropped)) for eng in ("float", "fixed")}
 
 
 def _err(cols, truth):
-    a = evaluate.aligned(cols, truth)
-    return float(np.sqrt(np.mean(np.sum((a["v"] - a["v_true"])[:, :2] ** 2, axis=1))))
+    """Horizontal velocity error RMS, m/s."""
+    return float(np.sqrt(np.mean(horizontal_error(cols, truth)[1] ** 2)))
 
 
 @pytest.mark.parametrize("seg,max_deg", [("pelvis", 1.0), ("thigh", 6.0), ("shank", 6.0)])
