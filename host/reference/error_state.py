@@ -22,8 +22,9 @@ phi sensor-frame rad, b_z m/s^2):
 The coefficients R [f x] change with every stride, so the kinematic fixes (eq. 5) observe phi
 through the drift between them. The fixes' variance (eq. 6-7) is scaled by what their innovations
 show (ErrorStateParams.fix_noise_n): while running, the gyro rates ring after each impact and the
-fixes are off by twice the declared sigma; a filter that believes eq. 6-7 there reads that as phi. The filter is linear in its state (no linearisation point), so
-the RTS pass of rts_smooth is exact for it. Gate and re-lock as velocity.run_filter.
+fixes are off by twice the declared sigma; a filter that believes eq. 6-7 there reads that as
+phi. The filter is linear in its state (no linearisation point), so the RTS pass of rts_smooth
+is exact for it. Gate and re-lock as velocity.run_filter.
 """
 import numpy as np
 

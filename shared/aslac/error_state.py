@@ -202,7 +202,10 @@ class ErrorStateFilter:
                             x = 0 if x < 0 else (mx if x > mx else x)
                         nis[i] += div(x - nis[i], s.fix_noise_n, 0)
                         y = nis[i]
-                        y = 256 if y < 256 else (s.fix_noise_max_q8 if y > s.fix_noise_max_q8 else y)
+                        if y < 256:
+                            y = 256
+                        elif y > s.fix_noise_max_q8:
+                            y = s.fix_noise_max_q8
                         self.rs[i] = y
                         re[i] = mul(r[i], y, 8)
                 row = self.row
