@@ -26,7 +26,10 @@ def test_integer_filter_tracks_the_float_filter():
     from tests.test_ref_error_state import PHI, _run
     t, a, z, zv, fix, R, f, v = _run(seconds=40.0, seed=7, z_sigma=0.06)
     zv = np.full(zv.shape, 0.03 ** 2)       # fixes noisier than declared: the R scale moves
-    log = ES.run_filter(t, a, z, zv, fix, R, f)
+    from host.reference.pipeline import PipelineOptions
+    from host.reference.velocity import FilterParams
+    fp = FilterParams(bias_mode="state", huber_sigma=PipelineOptions().huber_sigma)
+    log = ES.run_filter(t, a, z, zv, fix, R, f, fp)       # the defaults' Huber weight, both
     assert log.r_scale[-1].min() > 2.0
     ef = ErrorStateFilter(_settings())
     n = len(t)

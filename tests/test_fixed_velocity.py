@@ -60,7 +60,9 @@ def _run_fixed(mode, t, a, z, zvar, fix):
 @pytest.mark.parametrize("mode", ["state", "window"])
 def test_integer_filter_equals_the_float_filter(mode):
     t, a, z, zvar, fix, _ = _inputs()
-    log = fvel.run_filter(t, a, z, zvar, fix, fvel.FilterParams(bias_mode=mode))
+    from host.reference.pipeline import PipelineOptions
+    huber = PipelineOptions().huber_sigma       # the default Huber weight, both sides
+    log = fvel.run_filter(t, a, z, zvar, fix, fvel.FilterParams(bias_mode=mode, huber_sigma=huber))
     v, b, vf = _run_fixed(mode, t, a, z, zvar, fix)
     assert np.sqrt(np.mean((v - log.v) ** 2)) < 2e-5         # 20 um/s RMS (measured 2 um/s)
     assert np.abs(b - log.b).max() < 1e-4                     # 0.1 mm/s^2 (measured 0.015)

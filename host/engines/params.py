@@ -60,7 +60,7 @@ def settings_values(rate_hz=100.0, options=None):
         raise ValueError("settings_values: rate_hz must be > 0, got %r" % (rate_hz,))
     po = pipeline_options(options)
     op, cp = OrientationParams(), ContactParams()
-    fp = po.filter or FilterParams(bias_mode=po.bias_mode)
+    fp = po.filter or FilterParams(bias_mode=po.bias_mode, huber_sigma=po.huber_sigma)
     kn = KinematicNoise()
     from host.reference.error_state import ErrorStateParams
     es = po.error_state_params or ErrorStateParams()
@@ -146,6 +146,7 @@ def settings_values(rate_hz=100.0, options=None):
         "swing_c": (1 << 30) - 1 if cp.swing_rad_s is None else
         int(math.floor(cp.swing_rad_s / GYRO_SCALE)),
         "short_gap_us": int(round(op.short_gap_s * 1e6)),
+        "huber_q8": int(round(getattr(fp, "huber_sigma", 0.0) * 256)),
     }
     missing = [f for f in fset.FIELDS if f not in v]
     if missing:

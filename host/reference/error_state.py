@@ -163,7 +163,7 @@ def run_filter(t, a, z, z_var, fix, R_ws, f_world, params=None, es=None, extra_v
                     r_scale = np.clip(nis, 1.0, es.fix_noise_max)
                     rk = z_var[k] * r_scale
                 for i in range(3):          # eq. 13, one axis at a time (R is diagonal)
-                    s = P[i, i] + rk[i]
+                    s = P[i, i] + p.huber_var(rk[i], z[k, i] - x[i], P[i, i] + rk[i])
                     K = P[:, i] / s
                     x = x + K * (z[k, i] - x[i])
                     P = P - np.outer(K, P[i, :])

@@ -179,7 +179,8 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
     zcov = kinematics.kinematic_velocity_cov(R_seg, omega, lengths, opts.noise, length_sigma_m,
                                              rough)
     zvar = velocity.finite_or(np.einsum("nii->ni", zcov), 1.0)
-    fp = opts.filter or velocity.FilterParams(bias_mode=opts.bias_mode)
+    fp = opts.filter or velocity.FilterParams(bias_mode=opts.bias_mode,
+                                              huber_sigma=opts.huber_sigma)
     if not fix[:max(1, min(n, 10))].all() and fp.v0_sigma_m_s < opts.moving_start_sigma_m_s:
         # the recording does not open standing still: the start velocity is unknown
         fp = copy.copy(fp)

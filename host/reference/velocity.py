@@ -69,12 +69,19 @@ class FilterParams:
     gate_sigma: kinematic fixes whose innovation exceeds this many sigma are rejected, unless
       the filter has been without a fix for longer than regate_s, or regate_count fix samples
       in a row were rejected (the measurement agrees with itself, so the filter is the one
-      that is wrong): then it re-locks."""
+      that is wrong): then it re-locks.
+    huber_sigma: beyond the paper (0 = off, the paper's plain update): a fix axis whose
+      innovation is beyond this many sigma of its innovation spread sqrt(S) has its variance
+      widened by |innovation| / (huber_sigma sqrt(S)) (the Huber M-estimator's weight), so it
+      pulls by huber_sigma sigma at most rather than in full. The fixes' errors are heavy-tailed:
+      the soft tissue rings for some 40 ms after each impact and the first sample of a running
+      foot flat can be 0.3-1.0 m/s off while most are within 0.1 (float-reference-changes.md
+      section 12)."""
 
     def __init__(self, accel_noise_m_s2=0.3, bias_mode="window", window=4, swing_min_s=0.15,
                  swing_max_s=3.0, bias_rw_m_s2_sqrt_s=0.02, bias_init_m_s2=0.2,
                  bias_window_sigma_m_s2=0.05, bias_max_m_s2=1.0, gate_sigma=6.0, regate_s=1.0, regate_count=5,
-                 v0_sigma_m_s=0.05):
+                 v0_sigma_m_s=0.05, huber_sigma=0.0):
         if bias_mode not in ("window", "state", "none"):
             raise ValueError("bias_mode must be 'window', 'state' or 'none', not %r" % (bias_mode,))
         self.accel_noise_m_s2 = accel_noise_m_s2
@@ -90,6 +97,16 @@ class FilterParams:
         self.regate_s = regate_s
         self.regate_count = int(regate_count)
         self.v0_sigma_m_s = v0_sigma_m_s
+        self.huber_sigma = huber_sigma
+
+    def huber_var(self, r_var, innov, s):
+        """The fix variance r_var of one axis after the Huber weight (huber_sigma): widened by
+        |innov| / (huber_sigma sqrt(s)) where that exceeds 1 (at most 256 times, as the board),
+        s = P_vv + r_var."""
+        c = self.huber_sigma
+        if c and s > 0 and innov * innov > c * c * s:
+            return r_var * min(256.0, abs(innov) / (c * math.sqrt(s)))
+        return r_var
 
     def rejects(self, chi2, since_fix_s, rejected_run):
         """The innovation gate: chi2 (mean over the axes) is beyond gate_sigma^2, and the filter
@@ -220,8 +237,8 @@ def run_filter(t, a, z, z_var, fix, params=None, q_scale=None, extra_var=None, h
                         for i in range(3):
                             m = sum(h[i] for h in history) / len(history)
                             b[i] = max(-bmax, min(bmax, m))
-                for i in range(3):          # eq. 13 update
-                    S = pvv[i] + rk[i]
+                for i in range(3):          # eq. 13 update (Huber-weighted: huber_sigma)
+                    S = pvv[i] + p.huber_var(rk[i], innov[i], pvv[i] + rk[i])
                     kv = pvv[i] / S
                     kb = pvb[i] / S
                     v[i] += kv * innov[i]

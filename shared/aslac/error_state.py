@@ -19,7 +19,7 @@ Covariance units (P is a full symmetric 7x7, row-major, Q4 of the product of the
 Cost: ~90 multiplies per prediction, ~100 per fix sample (against ~12 / ~20 per axis pair in
 velocity.VelocityFilter).
 """
-from shared.aslac.velocity import FIX, FIX_REJECTED, _sat
+from shared.aslac.velocity import FIX, FIX_REJECTED, _sat, huber_var
 from shared.compat import const
 from shared.fx import div, mul, rshift
 
@@ -211,11 +211,12 @@ class ErrorStateFilter:
                 row = self.row
                 k = self.k
                 ph = self.ph
-                for i in range(3):          # eq. 13, one axis at a time
+                for i in range(3):          # eq. 13, one axis at a time (Huber-weighted)
                     S = p[8 * i] + rshift(re[i], 4)
                     if S <= 0:
                         continue
                     d = _sat(z[i] - self.v[i], _V29)
+                    S = p[8 * i] + rshift(huber_var(re[i], d, S, s.huber_q8, 4), 4)
                     for j in range(7):
                         row[j] = p[7 * i + j]
                         k[j] = div(row[j], S, 20)

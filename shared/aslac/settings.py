@@ -22,6 +22,8 @@ Beyond-the-paper switches (appended fields; the float reference's PipelineOption
                 float "auto"): 1 when the calibration's static start is >= es_min_static_us;
                 fix_noise_n / fix_noise_max_q8: the fixes' variance scaled by their innovations
                 (ErrorStateParams.fix_noise_n / fix_noise_max)
+  huber_q8      eq. 13's robust weight (float FilterParams.huber_sigma, Q8; 0: the paper's
+                plain update): velocity.huber_var
 """
 from shared.compat import const
 from shared.fx import SMALL_MAX, div, mul, rshift
@@ -67,6 +69,8 @@ FIELDS = (
     "swing_c",
     # orientation: a gap up to this long is integrated through (no recovery)
     "short_gap_us",
+    # eq. 13: a fix axis beyond this many sigma (Q8) of its innovation is Huber-weighted (0: off)
+    "huber_q8",
 )
 
 
@@ -79,7 +83,7 @@ DEFAULTS_100HZ = (
     5000, 8192, 1966, 1966, 9830, 2000000, 20000000, 1500000, 40000, 65208, 230400, 640000,
     640000, 4, 150000, 3000000, 1000000, 27648, 1000000, 5, 536870911, 50000, 94372, 109951163,
     109951163, 230400, 100, 2000000, 1, 1, 2, 1, 10240000, 102400, 1, 2000000, 2145, 2145338, 25,
-    0, 2, 42949673, 40960000, 154619, 25600, 209715, 1000000, 50, 4096, 2046, 100000,
+    0, 2, 42949673, 40960000, 154619, 25600, 209715, 1000000, 50, 4096, 2046, 100000, 512,
 )
 
 

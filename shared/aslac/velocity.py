@@ -29,7 +29,7 @@ pelvis y axis is within 0.9 deg of vertical (|m y| horizontal < 1/64) its headin
 the last direction is kept and the turn is taken when it is defined again.
 """
 from shared.compat import const
-from shared.fx import div, lshift, mul
+from shared.fx import div, isqrt_round, lshift, mul
 from shared.fx_vec import normalize3_into
 
 FIX = const(1)
@@ -49,6 +49,28 @@ def _sat(x, lim):
     if x < -lim:
         return -lim
     return x
+
+
+def huber_var(r, d_um, S, c_q8, s_q):
+    """Eq. 13's fix variance r of one axis after the Huber weight (float
+    velocity.FilterParams.huber_var): r |d| / (c sqrt(S)) where |d| > c sqrt(S), at most 256 r.
+    r any variance (the result keeps its format), d the innovation um/s, S = P_vv + r in
+    (mm/s)^2 Q(s_q) (s_q 4 or 8, S < 2^30), c_q8 the threshold in sigma, Q8 (0 < c < 16;
+    0: off). Threshold and |d| in mm/s Q8: c_q8 sqrt(S) < 2^27, |d| < 2^28."""
+    if c_q8 <= 0 or S <= 0:
+        return r
+    d = div(d_um, 1000, 8)
+    if d < 0:
+        d = -d
+    thr = (c_q8 * isqrt_round(S)) >> (s_q >> 1)
+    if d <= thr:
+        return r
+    if thr < 1:
+        thr = 1
+    w = div(d, thr, 16)
+    if w > 0x1000000:
+        w = 0x1000000
+    return _sat(mul(r, w, 16), _V29)
 
 
 class VelocityFilter:
@@ -218,8 +240,8 @@ class VelocityFilter:
                                     tot += h[3 * j + i]
                                 self.b[i] = _sat(div(tot, n, 0), s.bmax_um_s2)
                 pb = self.pbb
-                for i in range(3):          # eq. 13
-                    S = self.pvv[i] + r[i]
+                for i in range(3):          # eq. 13 (Huber-weighted: huber_var)
+                    S = self.pvv[i] + huber_var(r[i], innov[i], self.pvv[i] + r[i], s.huber_q8, 8)
                     kv = div(self.pvv[i], S, 30)
                     self.v[i] = _sat(self.v[i] + mul(kv, innov[i], 30), _V29)
                     if self.state_bias:     # the bias row of the 2-state update, kb = pvb / S
