@@ -8,10 +8,22 @@ The filter encodes its own `state` packets (shared.aslac.step.Aslac.frame); it i
 device's Encoder so every frame the device sends shares one sequence counter. Without a
 filter (no settings/calibration yet, or shared.aslac missing on this build) a zero `state` is
 sent at the state rate with QUALITY initialising, so the host always sees the link alive.
+
+Load guard: given the clock, every filter step is timed (ticks_us) into a running mean
+(1/16 per step: one 30 ms pause moves it by under 2 ms). A board too slow for the sample rate (docs/fixed-point.md: the bytecode step is
+estimated at ~37 ms on an RP2350, against a 10 ms period at 100 Hz) would fall further behind
+with every sample until its IMU FIFOs overrun and raw samples are lost. So once the mean step
+exceeds SHED_FRACTION_Q8 / 256 of the sample period (after GUARD_MIN_STEPS steps: at 37 ms a
+step that is 1.2 s, inside the IMU FIFOs' 1.7 s, so nothing is lost), the on-board filter is switched off (`shed` is set, with
+its measured step in `shed_step_us` and the budget in `budget_us`); the device then streams raw
+samples (firmware/runtime/loop.py) for the host to estimate from, and the state packets carry
+QUALITY initialising as without a filter, until the next `start`.
 """
 from shared.compat import const
 
 _INITIALISING = const(0x80)
+SHED_FRACTION_Q8 = const(192)      # 3/4 of the period for the filter; the rest is I/O and framing
+GUARD_MIN_STEPS = const(32)
 
 
 def _aslac():
@@ -31,13 +43,18 @@ def filter_sizes():
 
 
 class Estimator:
-    def __init__(self, cfg, enc):
+    def __init__(self, cfg, enc, ticks_us=None):
         self.cfg = cfg
         self.enc = enc
+        self.ticks_us = ticks_us      # the clock for the load guard (None: no guard)
         self.filter = None
         self.error = ""
         self.every = 2
         self._n = 0
+        self.shed = False
+        self.shed_step_us = 0
+        self._step_us = 0             # running mean of the filter step, us
+        self.budget_us = 0
         self.reset()
 
     def reset(self):
@@ -45,6 +62,9 @@ class Estimator:
         self.every = max(1, cfg.sample_hz // cfg.state_hz)
         self._n = 0
         self.filter = None
+        self.shed = False
+        self._step_us = 0
+        self.budget_us = (1000000 // max(1, cfg.sample_hz)) * SHED_FRACTION_Q8 >> 8
         m = _aslac()
         if m is None:
             self.error = "shared.aslac not on this build"
@@ -85,10 +105,28 @@ class Estimator:
         a = self.filter
         self._n += 1
         if a is not None:
-            a.step(raw, t_us)
-            if a.n % a.s.state_every == 0:
-                return a.frame
-            return None
+            clock = self.ticks_us
+            if clock is None:
+                a.step(raw, t_us)
+            else:
+                t0 = clock()
+                a.step(raw, t_us)
+                d = (clock() - t0) & 0x3FFFFFFF            # ticks wrap at 2^30
+                self._step_us += (d - self._step_us) >> 4
+                if self._n >= GUARD_MIN_STEPS and self._step_us > self.budget_us:
+                    self._shed()        # this sample's state is the no-filter one below
+                    a = None
+            if a is not None:
+                if a.n % a.s.state_every == 0:
+                    return a.frame
+                return None
         if self._n % self.every == 0:
             return self.enc.state(t_us, 0, 0, 0, 0, 0, 0, 255, 0, _INITIALISING, 0)
         return None
+
+    def _shed(self):
+        self.shed = True
+        self.shed_step_us = self._step_us
+        self.filter = None
+        self.error = "on-board filter off: a step takes %d us, %d us allowed at %d Hz" % (
+            self._step_us, self.budget_us, self.cfg.sample_hz)

@@ -57,7 +57,8 @@ class Device:
         self.decoders = [StreamDecoder(max_pending=256) for _ in self.transports]
         self.enc = Encoder()
         self.sensors = SensorSet(plan, health, cfg.sample_hz)
-        self.estimator = Estimator(cfg, self.enc)
+        self.estimator = Estimator(cfg, self.enc, clock.ticks_us)
+        self._shed_seen = False           # the estimator's load guard switched the filter off
         self.running = False
         self.reboot_requested = False
         self.calibrating = 0              # 0 none, 1 static, 2 walking
@@ -115,6 +116,7 @@ class Device:
 
     def start(self):
         self.estimator.reset()
+        self._shed_seen = False
         self.running = True
         self.event(EVENT.started, 0, 1 if self.estimator.filter is not None else 0)
 
@@ -199,12 +201,16 @@ class Device:
         t = s.t_us
         raw = s.raw
         self.samples = (self.samples + 1) & _TS_MASK
-        if self.cfg.values["raw"]:
+        est = self.estimator
+        if self.cfg.values["raw"] or est.shed:     # no on-board filter: the host estimates
             self.send(self.enc.encode(_RAW_ID, t, raw))
         if self.running:
-            f = self.estimator.step(raw, t)
+            f = est.step(raw, t)
             if f is not None:
-                self.send(f)
+                self.send(f)                        # (f is the encoder's buffer: send it first)
+            if est.shed and not self._shed_seen:    # too slow for the rate (estimator.py)
+                self._shed_seen = True
+                self.event(EVENT.loop_overrun, 0, est.shed_step_us - est.budget_us)
             if self.calibrating:
                 self._calibration_tick(t)
 
