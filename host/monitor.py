@@ -12,6 +12,10 @@
 --capture F save the raw byte stream (F, F-2, ... for several ports); `host.decode F --summary`.
 --log DIR   record each wearer's session (host.session: raw bytes, CSV, JSON header).
 --calibrate run the guided calibration at the start (in the window: press c at any time).
+--filter-config CONFIG.json  the device config holding the filter's settings and calibration:
+            when a board runs no filter (its load guard switched it off: too slow for its rate,
+            one `loop_overrun` event; or a build without it) the monitor steps the same filter on
+            the raw packets (host.monitor_estimate) and shows that estimate.
 The window (matplotlib, redrawn >= 10 Hz) shows speed large, the speed trace with its 1-sigma
 band, vertical velocity, distance, cadence, stride length, contact time, the 2-D track, the
 contact indicator and link / battery / sensor health; "LINK LOST" when a port vanishes, while
@@ -235,6 +239,14 @@ def build(args, out=sys.stdout):
         raise SystemExit("monitor: give --port PORT (or --demo)")
     if len(ports) > 20:
         print("monitor: %d wearers; the squad view is sized for 20" % len(ports), file=sys.stderr)
+    host_filter = None
+    if args.filter_config:          # refused now, with the reason, not when a board sheds
+        from host.monitor_estimate import HostFilter
+        try:
+            HostFilter.from_config(args.filter_config)
+        except (OSError, ValueError) as e:
+            raise SystemExit("monitor: --filter-config: %s" % (e,))
+        host_filter = HostFilter.from_config
     chans = []
     for k, p in enumerate(ports):
         cap = None
@@ -242,6 +254,8 @@ def build(args, out=sys.stdout):
             cap = args.capture if k == 0 else "%s-%d" % (args.capture, k + 1)
         name = "wearer %d" % (k + 1) if len(ports) > 1 else os.path.basename(p)
         chans.append(Channel(name, p, args.baud, args.log, cap, sidecar, devices.get(p)))
+        if host_filter is not None:
+            chans[-1].wearer.host_filter = host_filter(args.filter_config)
     return Monitor(chans, headless=args.headless, seconds=args.seconds, out=out, calibrate=args.calibrate)
 
 
@@ -264,6 +278,9 @@ def parser():
     ap.add_argument("--sidecar", help="JSON with body, mount, imu_offset_m for the session header")
     ap.add_argument("--calibrate", action="store_true", help="guided calibration at the start")
     ap.add_argument("--screenshot", help="save the window as PNG at the end")
+    ap.add_argument("--filter-config", metavar="CONFIG.json",
+                    help="the device config (aslac_settings, aslac_calibration): the host runs the "
+                         "board's filter on the raw packets when the board runs none (too slow)")
     return ap
 
 

@@ -62,6 +62,9 @@ class Wearer:
         self.restarts = 0               # device reboots seen (hello seq 0 mid-session)
         self._t_offset = None           # after a reboot: device time continues from here
         self._t_zero = None
+        self.host_filter = None         # host.monitor_estimate.HostFilter (--filter-config)
+        self.board_filter = True        # False: the board runs no filter (states are zeros)
+        self._t_started_us = None       # device time of the last `started` event
 
     # -- input ---------------------------------------------------------------------------------
     def update(self, f):
@@ -82,11 +85,28 @@ class Wearer:
                 self._t_zero = t
             t = self._t_offset + (t - self._t_zero) + 1e-3
         if f.name == "state":
-            self._state(t, f.physical())
+            if self.board_filter or self.host_filter is None:
+                self._state(t, f.physical())
+        elif f.name == "raw":
+            if not self.board_filter and self.host_filter is not None:
+                hf = self.host_filter
+                if not hf.running:
+                    hf.start(self._t_started_us, f.t_us)
+                p = hf.feed(f)
+                if p is not None:
+                    self._state(t, p)
         elif f.name == "status":
             self.status = f.physical()
         elif f.name == "event":
-            self._event(t, f.get("code"), f.get("value"))
+            code = f.get("code")
+            if code == EVENT.started:       # value 0: a build without the on-board filter
+                self.board_filter = f.get("value") != 0
+                self._t_started_us = f.t_us
+                if self.host_filter is not None:
+                    self.host_filter.stop()         # restarts on the next raw packet
+            elif code == EVENT.loop_overrun:        # the board's load guard: filter off, raw on
+                self.board_filter = False
+            self._event(t, code, f.get("value"))
         elif f.name == "ack":
             self.acks.append((f.get("cmd_seq"), f.get("op"), f.get("result"), None))
         elif f.name == "nack":
@@ -197,6 +217,9 @@ class Wearer:
                                                                       "missing: " + ", ".join(bad))
         if self.quality & QUALITY.degraded:
             s += "; degraded"
+        if not self.board_filter:
+            s += ("; host estimate (board filter off)" if self.host_filter is not None
+                  else "; board filter off: no estimate (--filter-config)")
         return s
 
     def status_line(self):
