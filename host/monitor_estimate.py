@@ -8,9 +8,9 @@ shared.aslac starts without one (`started` event with value 0). Either way the s
 zeros with QUALITY initialising, and host.monitor_state.Wearer hands the raw packets to a
 HostFilter instead (`python -m host.monitor --filter-config CONFIG.json`).
 
-    hf = HostFilter.from_config("config.json")  # the device config: aslac_settings, aslac_calibration
-    hf.start(t_started_us, t_first_raw_us)      # the board's filter start, the first raw sample here
-    p = hf.feed(frame)                          # a raw Frame -> state physical() dict when due, else None
+    hf = HostFilter.from_config("config.json")   # device config: aslac_settings, aslac_calibration
+    hf.start(t_started_us, t_first_raw_us)       # the board filter's start, the first raw here
+    p = hf.feed(frame)                           # raw Frame -> state physical() dict when due
 
 The filter begins where the raw stream begins (a shed board: some 32 samples after its start),
 so its declared static start is shortened by the samples it did not see; the rest is the board's
@@ -33,8 +33,9 @@ class HostFilter:
         if len(self.sv) != len(SET_FIELDS) or len(self.cv) != len(CAL_FIELDS):
             raise ValueError("%s: %d settings and %d calibration values, this build's filter takes "
                              "%d and %d (a config from another firmware version?)"
-                             % (source, len(self.sv), len(self.cv), len(SET_FIELDS), len(CAL_FIELDS)))
-        Aslac(Settings(self.sv), Calibration(self.cv))         # refuse bad values now, not mid-run
+                             % (source, len(self.sv), len(self.cv), len(SET_FIELDS),
+                                len(CAL_FIELDS)))
+        Aslac(Settings(self.sv), Calibration(self.cv))    # refuse bad values now, not mid-run
         self.a = None
         self.skipped_us = 0
 

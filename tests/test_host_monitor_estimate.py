@@ -23,7 +23,7 @@ def _wearer(link, host_filter=None):
     trace = []
     for f in frames_of(link):
         w.update(f)
-        if f.name in ("state", "raw") and w.t_now is not None and (not trace or trace[-1][0] != w.t_now):
+        if w.t_now is not None and (not trace or trace[-1][0] != w.t_now):
             trace.append((w.t_now, w.speed_m_s))
     return w, np.array(trace)
 
@@ -48,16 +48,13 @@ def test_the_monitor_estimates_from_raw_when_the_board_sheds_its_filter(tmp_path
     w, tr = _wearer(link, HostFilter.from_config(cfg))
     assert not w.board_filter and "host estimate" in w.health_text()
     hf = w.host_filter
-    assert 0 < hf.skipped_us < 1000000                 # it began ~32 samples after the board's start
+    assert 0 < hf.skipped_us < 1000000          # it began ~32 samples after the board's start
     _, tr_fast = fast
     walking = tr[:, 0] > tr[0, 0] + 4.0
     assert np.percentile(tr[walking, 1], 90) > 1.1                # walking (1.3 m/s, with ramps)
-    # what the fast board showed, state for state (same device times) once walking
-    fast_at = dict(zip(np.round(tr_fast[:, 0], 3), tr_fast[:, 1]))
-    both = [(s, fast_at[round(t, 3)]) for t, s in tr[walking] if round(t, 3) in fast_at]
-    assert len(both) > 100
-    d = np.array([a - b for a, b in both])
-    assert np.sqrt(np.mean(d ** 2)) < 0.05, np.sqrt(np.mean(d ** 2))
+    # what the fast board showed at the same device times, once walking (measured 0.02 m/s RMS)
+    d = tr[walking, 1] - np.interp(tr[walking, 0], tr_fast[:, 0], tr_fast[:, 1])
+    assert len(d) > 100 and np.sqrt(np.mean(d ** 2)) < 0.05, np.sqrt(np.mean(d ** 2))
     assert w.distance_m > 3.0
 
 
