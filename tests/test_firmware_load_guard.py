@@ -68,10 +68,20 @@ def test_without_the_guard_the_same_board_overruns_its_fifos(tmp_path):
 
 
 def test_a_board_that_keeps_up_keeps_its_filter(tmp_path):
+    from firmware.runtime.estimator import GUARD_STEPS
     dev, rig, clock, link, _ = make_device(tmp_path, raw=False)
     _slow(dev, clock, us=6000)                                # 60 % of the period: within budget
+    reads = []
+    inner = dev.estimator.ticks_us
+
+    def ticks():
+        reads.append(1)
+        return inner()
+    dev.estimator.ticks_us = ticks
     run_for(dev, clock, 5.0)
     assert not dev.estimator.shed and dev.estimator.filter is not None
+    # only the first steps are timed (no clock reads per sample afterwards)
+    assert dev.estimator.steps > 400 and len(reads) <= 2 * GUARD_STEPS
     assert not [f for f in frames_of(link, "event") if f.get("code") == EVENT.loop_overrun]
     assert not frames_of(link, "raw")
     assert frames_of(link, "status")[-1].get("fifo_overruns") == 0

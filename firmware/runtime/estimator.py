@@ -9,13 +9,15 @@ device's Encoder so every frame the device sends shares one sequence counter. Wi
 filter (no settings/calibration yet, or shared.aslac missing on this build) a zero `state` is
 sent at the state rate with QUALITY initialising, so the host always sees the link alive.
 
-Load guard: given the clock, every filter step is timed (ticks_us) into a running mean (1/16
-per step: one 30 ms pause moves it by under 2 ms). A board too slow for its sample rate
-(docs/fixed-point.md: the bytecode step is estimated at ~37 ms on an RP2350, against a 10 ms
-period at 100 Hz) would fall further behind with every sample until its IMU FIFOs overrun and raw
-samples are lost. So once the mean step exceeds SHED_FRACTION_Q8 / 256 of the sample period
-(after GUARD_MIN_STEPS steps: at 37 ms a step that is 1.2 s, inside the IMU FIFOs' 1.7 s, so
-nothing is lost), the on-board filter is switched off (`shed`, with its measured step in
+Load guard: given the clock, the first GUARD_STEPS filter steps after each start are timed
+(ticks_us) into a running mean (1/16 per step: one 30 ms pause moves it by under 2 ms). The
+step's cost is set by the code and the rate, so later steps are not timed (the clock reads, which
+allocate on CircuitPython's monotonic_ns, stop with the window). A board too slow for its sample
+rate (docs/fixed-point.md: the bytecode step is estimated at ~37 ms on an RP2350, against a
+10 ms period at 100 Hz) would fall further behind with every sample until its IMU FIFOs overrun
+and raw samples are lost. So once the mean step exceeds SHED_FRACTION_Q8 / 256 of the sample
+period (after GUARD_MIN_STEPS steps: at 37 ms a step that is 1.2 s, inside the IMU FIFOs' 1.7 s,
+so nothing is lost), the on-board filter is switched off (`shed`, with its measured step in
 `shed_step_us` and the budget in `budget_us`); the device then streams raw samples from that
 sample on (firmware/runtime/loop.py) for the host to estimate from, and the state packets carry
 QUALITY initialising as without a filter, until the next `start`.
@@ -25,6 +27,7 @@ from shared.compat import const
 _INITIALISING = const(0x80)
 SHED_FRACTION_Q8 = const(192)      # 3/4 of the period for the filter; the rest is I/O and framing
 GUARD_MIN_STEPS = const(32)
+GUARD_STEPS = const(256)           # timed after each start; the step's cost does not change later
 
 
 def _aslac():
@@ -107,7 +110,7 @@ class Estimator:
         self._n += 1
         if a is not None:
             clock = self.ticks_us
-            if clock is None:
+            if clock is None or self._n > GUARD_STEPS:
                 a.step(raw, t_us)
             else:
                 t0 = clock()
