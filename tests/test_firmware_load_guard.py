@@ -81,7 +81,7 @@ def test_a_board_that_keeps_up_keeps_its_filter(tmp_path):
     run_for(dev, clock, 5.0)
     assert not dev.estimator.shed and dev.estimator.filter is not None
     # only the first steps are timed (no clock reads per sample afterwards)
-    assert dev.estimator.steps > 400 and len(reads) <= 2 * GUARD_STEPS
+    assert dev.estimator.filter.n > 400 and len(reads) <= 2 * GUARD_STEPS
     assert not [f for f in frames_of(link, "event") if f.get("code") == EVENT.loop_overrun]
     assert not frames_of(link, "raw")
     assert frames_of(link, "status")[-1].get("fifo_overruns") == 0
