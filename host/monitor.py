@@ -239,14 +239,13 @@ def build(args, out=sys.stdout):
         raise SystemExit("monitor: give --port PORT (or --demo)")
     if len(ports) > 20:
         print("monitor: %d wearers; the squad view is sized for 20" % len(ports), file=sys.stderr)
-    host_filter = None
+    hf = None
     if args.filter_config:          # refused now, with the reason, not when a board sheds
         from host.monitor_estimate import HostFilter
         try:
-            HostFilter.from_config(args.filter_config)
+            hf = HostFilter.from_config(args.filter_config)
         except (OSError, ValueError) as e:
             raise SystemExit("monitor: --filter-config: %s" % (e,))
-        host_filter = HostFilter.from_config
     chans = []
     for k, p in enumerate(ports):
         cap = None
@@ -254,8 +253,8 @@ def build(args, out=sys.stdout):
             cap = args.capture if k == 0 else "%s-%d" % (args.capture, k + 1)
         name = "wearer %d" % (k + 1) if len(ports) > 1 else os.path.basename(p)
         chans.append(Channel(name, p, args.baud, args.log, cap, sidecar, devices.get(p)))
-        if host_filter is not None:
-            chans[-1].wearer.host_filter = host_filter(args.filter_config)
+        if hf is not None:          # each wearer its own filter, from the one config read
+            chans[-1].wearer.host_filter = HostFilter(hf.sv, hf.cv, source=args.filter_config)
     return Monitor(chans, headless=args.headless, seconds=args.seconds, out=out, calibrate=args.calibrate)
 
 

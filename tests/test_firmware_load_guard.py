@@ -32,9 +32,9 @@ def test_a_filter_too_slow_for_the_rate_is_switched_off_and_raw_flows_without_lo
     est = dev.estimator
     assert est.shed and est.filter is None and "on-board filter off" in est.error
     assert est.budget_us == 7500                              # 3/4 of the 10 ms period
-    assert est.shed_step_us > 0.8 * SLOW_US                   # the running mean of the steps
+    assert est.step_us > 0.8 * SLOW_US                   # the running mean of the steps
     ev = [f for f in frames_of(link, "event") if f.get("code") == EVENT.loop_overrun]
-    assert len(ev) == 1 and ev[0].get("value") == est.shed_step_us - est.budget_us
+    assert len(ev) == 1 and ev[0].get("value") == est.step_us - est.budget_us
     raw = frames_of(link, "raw")
     t_raw = np.array([f.t_us for f in raw])
     assert np.all(np.diff(t_raw) == 10000), np.unique(np.diff(t_raw))   # every sample, none lost

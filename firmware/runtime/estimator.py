@@ -17,8 +17,8 @@ rate (docs/fixed-point.md: the bytecode step is estimated at ~37 ms on an RP2350
 10 ms period at 100 Hz) would fall further behind with every sample until its IMU FIFOs overrun
 and raw samples are lost. So once the mean step exceeds SHED_FRACTION_Q8 / 256 of the sample
 period (after GUARD_MIN_STEPS steps: at 37 ms a step that is 1.2 s, inside the IMU FIFOs' 1.7 s,
-so nothing is lost), the on-board filter is switched off (`shed`, with its measured step in
-`shed_step_us` and the budget in `budget_us`); the device then streams raw samples from that
+so nothing is lost), the on-board filter is switched off (`shed`; the mean stays in `step_us`,
+untimed from then on, the budget in `budget_us`); the device then streams raw samples from that
 sample on (firmware/runtime/loop.py) for the host to estimate from, and the state packets carry
 QUALITY initialising as without a filter, until the next `start`.
 """
@@ -56,8 +56,7 @@ class Estimator:
         self.every = 2
         self._n = 0
         self.shed = False
-        self.shed_step_us = 0
-        self._step_us = 0             # running mean of the filter step, us
+        self.step_us = 0              # running mean of the timed filter steps, us
         self.budget_us = 0
         self.reset()
 
@@ -67,7 +66,7 @@ class Estimator:
         self._n = 0
         self.filter = None
         self.shed = False
-        self._step_us = 0
+        self.step_us = 0
         self.budget_us = (1000000 // max(1, cfg.sample_hz)) * SHED_FRACTION_Q8 >> 8
         m = _aslac()
         if m is None:
@@ -116,8 +115,8 @@ class Estimator:
                 t0 = clock()
                 a.step(raw, t_us)
                 d = (clock() - t0) & 0x3FFFFFFF            # ticks wrap at 2^30
-                self._step_us += (d - self._step_us) >> 4
-                if self._n >= GUARD_MIN_STEPS and self._step_us > self.budget_us:
+                self.step_us += (d - self.step_us) >> 4
+                if self._n >= GUARD_MIN_STEPS and self.step_us > self.budget_us:
                     self._shed()        # this sample's state is the no-filter one below
                     a = None
             if a is not None:
@@ -130,7 +129,6 @@ class Estimator:
 
     def _shed(self):
         self.shed = True
-        self.shed_step_us = self._step_us
         self.filter = None
         self.error = "on-board filter off: a step takes %d us, %d us allowed at %d Hz" % (
-            self._step_us, self.budget_us, self.cfg.sample_hz)
+            self.step_us, self.budget_us, self.cfg.sample_hz)

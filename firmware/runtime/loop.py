@@ -210,7 +210,7 @@ class Device:
                 self.send(f)                        # (f is the encoder's buffer: send it first)
             if est.shed and not self._shed_seen:    # too slow for the rate (estimator.py)
                 self._shed_seen = True
-                self.event(EVENT.loop_overrun, 0, est.shed_step_us - est.budget_us)
+                self.event(EVENT.loop_overrun, 0, est.step_us - est.budget_us)
                 if not self.cfg.values["raw"]:      # raw from this very sample on
                     self.send(self.enc.encode(_RAW_ID, t, raw))
             if self.calibrating:
