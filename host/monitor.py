@@ -12,10 +12,11 @@
 --capture F save the raw byte stream (F, F-2, ... for several ports); `host.decode F --summary`.
 --log DIR   record each wearer's session (host.session: raw bytes, CSV, JSON header).
 --calibrate run the guided calibration at the start (in the window: press c at any time).
---filter-config CONFIG.json  the device config holding the filter's settings and calibration:
-            when a board runs no filter (its load guard switched it off: too slow for its rate,
-            one `loop_overrun` event; or a build without it) the monitor steps the same filter on
-            the raw packets (host.monitor_estimate) and shows that estimate.
+When a board runs no filter (its load guard switched it off: too slow for its rate, one
+`loop_overrun` event; or a build without it) the monitor steps the same filter on the raw packets
+(host.monitor_estimate) and shows that estimate; it reads the filter's settings and calibration
+from the device (config_get, host.monitor_fetch) unless given them:
+--filter-config CONFIG.json  the device config holding them (aslac_settings, aslac_calibration).
 The window (matplotlib, redrawn >= 10 Hz) shows speed large, the speed trace with its 1-sigma
 band, vertical velocity, distance, cadence, stride length, contact time, the 2-D track, the
 contact indicator and link / battery / sensor health; "LINK LOST" when a port vanishes, while
@@ -52,6 +53,8 @@ class Channel:
         self.capture = open(capture, "wb") if capture else None
         self._n_events = 0
         self.last_data = time.monotonic()
+        self.fetch = None                         # host.monitor_fetch.ConfigFetch, when needed
+        self._fetch_restarts = 0
 
     def poll(self):
         """Read, log, decode; returns the number of bytes read."""
@@ -64,6 +67,7 @@ class Channel:
                 self.send("hello")              # who is there (again), after a (re)connect
         self._n_events = len(self.link.events)
         if not data:
+            self._fetch_filter()                # resends fall due without new data too
             return 0
         self.last_data = time.monotonic()
         if self.capture is not None:
@@ -76,7 +80,39 @@ class Channel:
             self.wearer.update(f)
             for fn in self.listeners:
                 fn(f)
+        self._fetch_filter()
         return len(data)
+
+    def _fetch_filter(self):
+        """The board runs no filter and none was given: read its settings from the device."""
+        w = self.wearer
+        if self.fetch is not None and w.restarts != self._fetch_restarts:
+            # the device rebooted (a new config may have been deployed): read it again
+            if w.host_filter is not None and w.host_filter.source.startswith("device "):
+                w.host_filter = None
+            self.listeners.remove(self.fetch.on_frame)
+            self.fetch = None
+        if self.fetch is None:
+            if not w.needs_host_filter or w.link_state != "up":
+                return
+            from host.monitor_fetch import ConfigFetch
+            self.fetch = ConfigFetch(self.send)
+            self._fetch_restarts = w.restarts
+            self.listeners.append(self.fetch.on_frame)
+        f = self.fetch
+        if f.error is not None or not w.needs_host_filter:
+            return
+        f.step()
+        if f.error is not None:
+            w.filter_note = "filter config not read from the device: " + f.error
+        elif f.done:
+            try:
+                w.attach_host_filter(f.host_filter("device %s" % self.port))
+            except ValueError as e:
+                f.error = str(e)
+                w.filter_note = str(e)
+        else:
+            w.filter_note = "reading the filter config from the device, %d/%d" % f.progress
 
     def send(self, op, *args):
         """Send a command (bounds checked by shared.protocol.commands); returns its seq or None."""
@@ -278,8 +314,8 @@ def parser():
     ap.add_argument("--calibrate", action="store_true", help="guided calibration at the start")
     ap.add_argument("--screenshot", help="save the window as PNG at the end")
     ap.add_argument("--filter-config", metavar="CONFIG.json",
-                    help="the device config (aslac_settings, aslac_calibration): the host runs the "
-                         "board's filter on the raw packets when the board runs none (too slow)")
+                    help="the device config (aslac_settings, aslac_calibration) for the host's run of "
+                         "the board's filter when the board runs none (default: read from the device)")
     return ap
 
 

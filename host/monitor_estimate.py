@@ -28,6 +28,7 @@ from shared.protocol import parse_frame
 
 class HostFilter:
     def __init__(self, settings_values, calibration_values, source="<values>"):
+        self.source = source
         self.sv = [int(x) for x in settings_values]
         self.cv = [int(x) for x in calibration_values]
         if len(self.sv) != len(SET_FIELDS) or len(self.cv) != len(CAL_FIELDS):

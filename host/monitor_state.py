@@ -11,6 +11,8 @@ estimate); steps are right-foot heel strikes (state.steps), so a stride (right t
 steps: cadence (steps/min) = 120 / mean duration and stride length = mean distance of the last
 STRIDES_SHOWN strides (each < MAX_STRIDE_S; 0 when standing), ground-contact time = mean
 right-foot contact duration of the last few contacts. Traces keep the last TRACE_S of device time.
+When the board runs no filter, a host.monitor_estimate.HostFilter (given, or read from the device
+later: attach_host_filter) steps the raw packets instead, from the board filter's start on.
 """
 import collections
 import math
@@ -22,6 +24,7 @@ TRACE_S = 20.0
 MAX_STRIDE_S = 2.5           # a longer gap between right heel strikes is standing, not a stride
 STRIDES_SHOWN = 4
 MAX_TRACK_POINTS = 20000
+BACKLOG_SAMPLES = 12000      # 60 s of raw frames at 200 Hz (a host filter read from the device)
 _HEALTH_NAMES = [m for m in ("pelvis_imu", "pelvis_mag", "thigh_imu", "thigh_mag", "shank_imu", "shank_mag",
                              "fsr_adc", "fsr_heel", "fsr_lat_mid", "fsr_met1", "fsr_hallux", "battery")]
 
@@ -64,7 +67,11 @@ class Wearer:
         self._t_zero = None
         self.host_filter = None         # host.monitor_estimate.HostFilter (--filter-config)
         self.board_filter = True        # False: the board runs no filter (states are zeros)
+        self.filter_note = ""           # why there is no host estimate yet (host.monitor)
         self._t_started_us = None       # device time of the last `started` event
+        # raw frames since the board's filter start while neither filter runs: replayed into a
+        # host filter that arrives later (read from the device), so it starts where the board's did
+        self._backlog = collections.deque(maxlen=BACKLOG_SAMPLES)
 
     # -- input ---------------------------------------------------------------------------------
     def update(self, f):
@@ -89,12 +96,9 @@ class Wearer:
                 self._state(t, f.physical())
         elif f.name == "raw":
             if not self.board_filter and self.host_filter is not None:
-                hf = self.host_filter
-                if not hf.running:
-                    hf.start(self._t_started_us, f.t_us)
-                p = hf.feed(f)
-                if p is not None:
-                    self._state(t, p)
+                self._host_step(t, f)
+            elif not self.board_filter:
+                self._backlog.append((t, f))
         elif f.name == "status":
             self.status = f.physical()
         elif f.name == "event":
@@ -102,6 +106,7 @@ class Wearer:
             if code == EVENT.started:       # value 0: a build without the on-board filter
                 self.board_filter = f.get("value") != 0
                 self._t_started_us = f.t_us
+                self._backlog.clear()
                 if self.host_filter is not None:
                     self.host_filter.stop()         # restarts on the next raw packet
             elif code == EVENT.loop_overrun:        # the board's load guard: filter off, raw on
@@ -111,6 +116,37 @@ class Wearer:
             self.acks.append((f.get("cmd_seq"), f.get("op"), f.get("result"), None))
         elif f.name == "nack":
             self.acks.append((f.get("cmd_seq"), f.get("op"), None, f.get("reason")))
+
+    @property
+    def needs_host_filter(self):
+        """The board runs no filter and the monitor has none either."""
+        return not self.board_filter and self.host_filter is None
+
+    def attach_host_filter(self, hf):
+        """Use `hf` from now on; the raw frames since the board's filter start are stepped through
+        it first, and the zero states shown meanwhile are replaced by its estimate."""
+        self.host_filter = hf
+        backlog, self._backlog = list(self._backlog), collections.deque(maxlen=BACKLOG_SAMPLES)
+        if not backlog or self.board_filter:
+            return
+        t0 = backlog[0][0]
+        while self.t and self.t[-1] > t0:        # the zero states since the shed sample
+            for d in (self.t, self.speed, self.sigma, self.vz, self.track):
+                d.pop()
+        self.t_now = self.t[-1] if self.t else None
+        self._last_p = self.track[-1] if self.track else None
+        if self.t_now is None:
+            self.t_first = None
+        for t, f in backlog:
+            self._host_step(t, f)
+
+    def _host_step(self, t, f):
+        hf = self.host_filter
+        if not hf.running:
+            hf.start(self._t_started_us, f.t_us)
+        p = hf.feed(f)
+        if p is not None:
+            self._state(t, p)
 
     def _rebooted(self):
         """The device restarted (hello with seq 0): its clock, position and step count start again;
@@ -219,7 +255,8 @@ class Wearer:
             s += "; degraded"
         if not self.board_filter:
             s += ("; host estimate (board filter off)" if self.host_filter is not None
-                  else "; board filter off: no estimate (--filter-config)")
+                  else "; board filter off: no estimate (%s)" % (self.filter_note or
+                                                                 "--filter-config"))
         return s
 
     def status_line(self):
