@@ -3,8 +3,8 @@
 A board whose filter is off (its load guard shed it, or a build without one) streams raw packets
 and zero states; the monitor can step the same filter on the raw packets (host.monitor_estimate)
 if it has the filter's integer settings and calibration. The device holds them (config keys
-100.. = shared.aslac Settings values, 200.. = Calibration values, in FIELDS order; firmware/config.py),
-so the monitor asks for each with `config_get` instead of needing the config file:
+100.. = shared.aslac Settings values, 200.. = Calibration values, in FIELDS order;
+firmware/config.py), so the monitor asks for each with `config_get` instead of needing the file:
 
     fetch = ConfigFetch(channel.send)     # send(op name, *args) -> command seq or None
     fetch.step()                          # each poll: send / resend what is due
@@ -92,8 +92,8 @@ class ConfigFetch:
     def host_filter(self, source="device"):
         """The HostFilter of the values read; ValueError naming what is wrong."""
         if not self.done:
-            raise ValueError("%s: filter config not read (%s)" % (source, self.error or
-                                                                    "%d of %d values" % self.progress))
+            why = self.error or "%d of %d values" % self.progress
+            raise ValueError("%s: filter config not read (%s)" % (source, why))
         sv = [self.values[SETTINGS_KEY0 + i] for i in range(self.n_settings)]
         cv = [self.values[CALIBRATION_KEY0 + i] for i in range(self.n_calibration)]
         if not any(sv) or not any(cv):       # unset values read 0 (firmware/config.get_key)

@@ -58,8 +58,9 @@ def test_the_monitor_reads_the_filter_from_the_board_and_shows_the_same_estimate
     assert dev.estimator.shed and not w.board_filter
     assert f is not None and f.done and f.error is None
     # exactly the device's values, and the filter built from them
-    assert [f.values[100 + i] for i in range(f.n_settings)] == dev.cfg.values["aslac_settings"]
-    assert [f.values[200 + i] for i in range(f.n_calibration)] == dev.cfg.values["aslac_calibration"]
+    v = dev.cfg.values
+    assert [f.values[100 + i] for i in range(f.n_settings)] == v["aslac_settings"]
+    assert [f.values[200 + i] for i in range(f.n_calibration)] == v["aslac_calibration"]
     assert w.host_filter.source == "device virtual" and "host estimate" in w.health_text()
     # the same run watched with the config file: the host estimate from the same start
     _, link, cfg = _run_again(tmp_path)
