@@ -100,13 +100,19 @@ def test_magnetic_disturbance_rejected():
     mag_d = mag + np.einsum("kji,j->ki", R, [20.0, 10.0, 12.0]) * dist[:, None]
     res = estimate_orientation(acc, gyr, mag_d, RATE, static_mask=t < 5.0, t=t)
     naive = estimate_orientation(acc, gyr, mag_d, RATE, static_mask=t < 5.0, t=t,
-                                 params=OrientationParams(mag_norm_tol=10.0, mag_dip_tol_deg=180.0))
+                                 params=OrientationParams(mag_norm_tol=10.0, mag_dip_tol_deg=180.0,
+                                                          heading_kf=False))
+    # without the norm and dip checks, the heading Kalman filter alone: the disturbed field's
+    # heading errors spread, so its variance grows and the gyro holds the heading
+    kf_only = estimate_orientation(acc, gyr, mag_d, RATE, static_mask=t < 5.0, t=t,
+                                   params=OrientationParams(mag_norm_tol=10.0, mag_dip_tol_deg=180.0))
     assert np.mean(res.flags[dist] & MAG_REJECTED > 0) > 0.95
     assert np.mean(res.flags[(t > 10) & (t < 40)] & MAG_REJECTED > 0) < 0.02
     win = (t > 45.0) & (t < 60.0)
     h_res = rms(inclination_heading_error_deg(res.R[win], R[win])[2])
     h_naive = rms(inclination_heading_error_deg(naive.R[win], R[win])[2])
     assert h_res < 1.5 and h_naive > 3 * h_res, (h_res, h_naive)
+    assert rms(inclination_heading_error_deg(kf_only.R[win], R[win])[2]) < 1.5
 
 
 def test_no_magnetometer_keeps_inclination(run):

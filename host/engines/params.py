@@ -48,6 +48,31 @@ def pipeline_options(options=None):
     return po
 
 
+def _heading_kf_values(op):
+    """The heading filter's settings (shared.aslac.heading units) from OrientationParams."""
+    t16 = 65536.0 / (2.0 * math.pi)            # turn16 per rad
+    per_mus = (1 << 20) / 1e6                  # seconds per 2^20 us
+    ang = lambda deg: math.radians(deg) * t16                  # noqa: E731  turn16
+    rate = lambda dps: math.radians(dps) * t16 * per_mus       # noqa: E731  turn16 / 2^20 us
+    return {
+        "heading_kf": 1 if op.heading_kf else 0,
+        "hk_period_us": int(round(op.heading_kf_period_s * 1e6)),
+        "hk_adapt_us": int(round(op.mag_adapt_s * 1e6)),
+        "hk_e2_init": int(round(ang(op.mag_sigma_init_deg) ** 2)),
+        "hk_rmin_p": int(round(ang(op.mag_sigma_min_deg) ** 2 * 16)),
+        "hk_rmax_p": int(round(ang(op.mag_sigma_max_deg) ** 2 * 16)),
+        "hk_p0_p": int(round(ang(op.heading_p0_deg) ** 2 * 16)),
+        "hk_prec_p": int(round(ang(op.heading_recover_deg) ** 2 * 16)),
+        "hk_b0_p": int(round(rate(op.heading_bias0_dps) ** 2 * 4096)),
+        "hk_bvar_max_p": int(round(rate(op.heading_bias_sigma_max_dps) ** 2 * 4096)),
+        "hk_bmax_t28": int(round(rate(op.heading_bias_max_dps) * 4096)),
+        "hk_q00_q24_us": min(1023, int(round(ang(op.heading_rw_deg_sqrt_s) ** 2 * 16 / 1e6
+                                             * (1 << 24)))),
+        "hk_q11_q24_us": min(1023, int(round(rate(op.heading_bias_rw_dps_sqrt_s) ** 2 * 4096
+                                             / 1e6 * (1 << 24)))),
+    }
+
+
 def settings_values(rate_hz=100.0, options=None):
     """shared.aslac.settings values for a sample rate, from the float reference's defaults or
     the given PipelineOptions (e.g. PipelineOptions(**pipeline.PAPER) for the paper's method)."""
@@ -148,6 +173,7 @@ def settings_values(rate_hz=100.0, options=None):
         "short_gap_us": int(round(op.short_gap_s * 1e6)),
         "huber_q8": int(round(getattr(fp, "huber_sigma", 0.0) * 256)),
     }
+    v.update(_heading_kf_values(op))
     missing = [f for f in fset.FIELDS if f not in v]
     if missing:
         raise AssertionError("settings_values: no value for %s" % missing)

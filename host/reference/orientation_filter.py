@@ -100,6 +100,15 @@ class OrientationFilter:
         self.gap_reset = False
         self.reinit = False          # the running mean restarted after a fault: RECOVERING
         self.heading_snap = False    # after a saturated gyro: a large heading error is taken at once
+        # heading Kalman filter (params.heading_kf): rate bias about the vertical (rad/s), the
+        # covariance of (delta, bias), and this period's field heading errors
+        self.hk_on = False
+        self.hk_b = 0.0
+        self.hk_p00 = self.hk_p01 = self.hk_p11 = 0.0
+        self.hk_sum = 0.0
+        self.hk_n = 0
+        self.hk_t = 0.0
+        self.hk_e2 = math.radians(self.p.mag_sigma_init_deg) ** 2
 
     # -- pieces -----------------------------------------------------------------------------
     def _lowpass(self, v):
@@ -226,11 +235,72 @@ class OrientationFilter:
             self.heading_snap = False
         if not self.heading_init or snap and abs(err) > SNAP_RAD:
             self.delta = _wrap(self.delta + err)
+            if p.heading_kf:
+                self._heading_start(first=not self.heading_init)
             self.heading_init = True
+        elif p.heading_kf and self.recover_mag_time <= 0:
+            self._heading_measure(err, dt)
         else:
             tau = p.tau_mag_recover_s if self.recover_mag_time > 0 else p.tau_mag_s
             self.delta = _wrap(self.delta + _k(dt, tau) * err)
+            if p.heading_kf:
+                self._heading_start(first=False)   # recovering: the offset is not known well
         return True
+
+    # -- heading Kalman filter (params.heading_kf) -------------------------------------------
+    def _heading_start(self, first):
+        """The offset was just set from the field (first: the filter starts)."""
+        p = self.p
+        if first:
+            self.hk_on = True
+            self.hk_b = 0.0
+            self.hk_p00 = math.radians(p.heading_p0_deg) ** 2
+            self.hk_p11 = math.radians(p.heading_bias0_dps) ** 2
+        else:
+            self.hk_p00 = math.radians(p.heading_recover_deg) ** 2
+        self.hk_p01 = 0.0
+        self.hk_sum = 0.0
+        self.hk_n = 0
+
+    def _heading_measure(self, err, dt):
+        """One field sample's heading error (rad): into this period's mean and the spread."""
+        e = max(-_HALF_PI, min(_HALF_PI, err))
+        self.hk_sum += e
+        self.hk_n += 1
+        self.hk_e2 += _k(dt, self.p.mag_adapt_s) * (e * e - self.hk_e2)
+
+    def _heading_predict(self, dt):
+        """Every sample: delta follows the bias; once per period the field's mean error."""
+        p = self.p
+        self.delta = _wrap(self.delta - self.hk_b * dt)
+        p00, p01, p11 = self.hk_p00, self.hk_p01, self.hk_p11
+        self.hk_p00 = min(p00 - 2.0 * dt * p01 + dt * dt * p11
+                          + math.radians(p.heading_rw_deg_sqrt_s) ** 2 * dt,
+                          math.radians(p.heading_recover_deg) ** 2)
+        lim = math.radians(p.heading_recover_deg) * math.radians(p.heading_bias_sigma_max_dps)
+        self.hk_p01 = max(-lim, min(lim, p01 - dt * p11))
+        self.hk_p11 = min(p11 + math.radians(p.heading_bias_rw_dps_sqrt_s) ** 2 * dt,
+                          math.radians(p.heading_bias_sigma_max_dps) ** 2)
+        self.hk_t += dt
+        if self.hk_t < p.heading_kf_period_s:
+            return
+        self.hk_t = 0.0
+        if not self.hk_n:
+            return
+        z = self.hk_sum / self.hk_n
+        self.hk_sum = 0.0
+        self.hk_n = 0
+        p00, p01, p11 = self.hk_p00, self.hk_p01, self.hk_p11
+        r = min(max(self.hk_e2 - p00, math.radians(p.mag_sigma_min_deg) ** 2),
+                math.radians(p.mag_sigma_max_deg) ** 2)
+        s = p00 + r
+        k0, k1 = p00 / s, p01 / s
+        self.delta = _wrap(self.delta + k0 * z)
+        bmax = math.radians(p.heading_bias_max_dps)
+        self.hk_b = max(-bmax, min(bmax, self.hk_b + k1 * z))
+        self.hk_p11 = p11 - k1 * p01
+        self.hk_p01 = p01 - k0 * p01
+        self.hk_p00 = p00 - k0 * p00
 
     def _init_mean(self, a_i, dt, static):
         """Start / long gap: inclination from the running mean of the specific force in the
@@ -378,6 +448,8 @@ class OrientationFilter:
                     self.bias[i] = min(lim, max(-lim, b))
 
         # heading from the magnetometer
+        if self.hk_on:
+            self._heading_predict(dt)
         used = False
         if mag is not None and not self.reinit and math.isfinite(mag[0] + mag[1] + mag[2]):
             if self.hard_iron is not None:

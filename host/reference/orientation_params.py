@@ -54,6 +54,36 @@ class OrientationParams:
     # 0.4/7.9/1.1 -> 0.4/4.2/0.6, stopgo 1.9/1.2/2.8 -> 1.7/0.6/1.4; BROAD total 09 1.41 ->
     # 1.17, 16 0.63 -> 0.87.
     tau_mag_s: float = 30.0
+    # heading as a 2-state Kalman filter (offset delta and the gyro's residual rate bias about
+    # the vertical, which turns the gyro heading by b t), instead of the first-order step of
+    # tau_mag_s (kept for recovery and with heading_kf False, the paper's settings). The
+    # magnetometer enters once per heading_kf_period_s as the mean of that period's heading
+    # errors (its error is correlated over a second or so: the field near the body and the
+    # route's disturbers change as the wearer moves, not sample by sample); its variance is
+    # learnt from the recent spread of those errors (mean square over mag_adapt_s, between
+    # mag_sigma_min_deg and mag_sigma_max_deg): a clean calibrated field is followed closely, a
+    # field with a residual hard iron (a heading error that changes with the heading) or beside
+    # steel is followed slowly while the gyro holds the heading. The gyro side: heading random
+    # walk heading_rw_deg_sqrt_s (rate noise 3.8 mdps/sqrt(Hz), rounded up), residual bias
+    # heading_bias0_dps after the static start, its random walk heading_bias_rw_dps_sqrt_s
+    # (warm-up drift, 0.01 dps/degC). Heading RMS deg, pelvis / thigh / shank, first-order ->
+    # this filter: jog seeds 1-3 0.68/0.46/0.36 -> 0.93/0.78/1.09, 2.20/1.12/6.87 ->
+    # 0.56/1.04/0.77, 0.51/3.27/0.93 -> 0.71/0.64/0.80; loop 0.47/1.28/1.09 -> 0.47/1.11/0.67;
+    # jumpwalk 2.45/6.04/4.32 -> 2.66/2.55/2.63; BROAD 09 / 16 0.81 / 0.71 -> 0.76 / 0.44
+    # (docs/float-reference-changes.md section 14).
+    heading_kf: bool = True
+    heading_kf_period_s: float = 1.0
+    mag_adapt_s: float = 3.0
+    mag_sigma_init_deg: float = 5.0
+    mag_sigma_min_deg: float = 1.0
+    mag_sigma_max_deg: float = 30.0
+    heading_rw_deg_sqrt_s: float = 0.01
+    heading_bias0_dps: float = 0.02
+    heading_bias_rw_dps_sqrt_s: float = 0.0003
+    heading_bias_max_dps: float = 0.5        # the bias estimate is clipped to this
+    heading_p0_deg: float = 2.0              # offset 1-sigma after the first field sample
+    heading_recover_deg: float = 10.0        # ... after a recovery or a snap; also its cap
+    heading_bias_sigma_max_dps: float = 0.2  # cap of the bias 1-sigma (no field for long)
     # magnetometer disturbance rejection against the reference learnt in the static period
     mag_norm_tol: float = 0.10           # relative field-norm deviation allowed
     mag_dip_tol_deg: float = 8.0         # dip-angle deviation allowed

@@ -4,9 +4,15 @@ OrientationFilter._mag_update), integers.
 The field, hard iron removed (host calibration, counts), is rotated into the inclination-corrected
 frame with R(q6); its norm (counts) and dip (turn16) are learnt in the static start (running
 mean, Q8) and later samples are used only while both match (mag_norm_tol, mag_dip_tol); a
-different field steady for mag_relearn_s becomes the new reference. The heading offset delta
-(turn28) moves toward the field's heading with the gain of tau_mag (tau_mag_recover while
-recovering); the first used sample sets it at once.
+different field steady for mag_relearn_s becomes the new reference. The first used sample sets
+the heading offset delta (turn28) at once. After that, with settings.heading_kf, a 2-state
+Kalman filter (OrientationFilter._heading_* of the float reference) holds delta and the gyro's
+residual rate bias about the vertical, hk_b (turn28 per 2^20 us): heading_predict every sample,
+the field's heading errors into a period's mean and a mean square (heading_measure), one update
+per hk_period_us with that mean, its variance the mean square less P00 (clamped). Covariance
+units: P00 turn16^2 Q4, P01 turn16 * (turn16 / 2^20 us) Q8, P11 (turn16 / 2^20 us)^2 Q12; the
+process noise per step (Q24 remainders kept) is below one unit of them. While recovering (and
+with heading_kf 0) delta moves toward the field with the gain of tau_mag_recover (tau_mag).
 """
 from shared.compat import const
 from shared.fx import div, mul, rshift
@@ -78,8 +84,98 @@ def mag_update(self, raw, at, gn, learning):
     err = wrap_t28(_QUARTER_T28 - (atan2_turn16(v[1], v[0]) << 12) - self.delta)
     if not self.heading_init:
         self.delta = wrap_t28(self.delta + err)
+        if s.heading_kf and not self.hk_on:     # (a snap's restart: Orientation.update)
+            heading_start(self, True)
         self.heading_init = True
     else:
-        k = gn.k_mag_recover if self.recover_mag_us > 0 else gn.k_mag
-        self.delta = wrap_t28(self.delta + mul(k, err, 30))
+        heading_step(self, err, gn)
     return True
+
+
+def heading_step(self, err, gn):
+    """The ordinary correction by a field heading error err (turn28)."""
+    if self.s.heading_kf and self.recover_mag_us <= 0:
+        heading_measure(self, err, gn)
+        return
+    k = gn.k_mag_recover if self.recover_mag_us > 0 else gn.k_mag
+    self.delta = wrap_t28(self.delta + mul(k, err, 30))
+    if self.s.heading_kf:
+        heading_start(self, False)          # recovering: the offset is not known well
+
+
+def heading_start(self, first):
+    """delta was just set from the field (first: the filter starts)."""
+    s = self.s
+    if first:
+        self.hk_on = True
+        self.hk_b = 0
+        self.hk_p00 = s.hk_p0_p
+        self.hk_p11 = s.hk_b0_p
+    else:
+        self.hk_p00 = s.hk_prec_p
+    self.hk_p01 = 0
+    self.hk_sum = 0
+    self.hk_n = 0
+
+
+def heading_measure(self, err, gn):
+    """One field sample's heading error (turn28) into this period's mean and mean square."""
+    e = (err >> 11) + 1 >> 1 if err >= 0 else -((-err >> 11) + 1 >> 1)    # turn16
+    if e > 16384:
+        e = 16384
+    elif e < -16384:
+        e = -16384
+    if self.hk_n < 0x8000:                  # (sum < 2^29; a period is ~100 samples)
+        self.hk_sum += e
+        self.hk_n += 1
+    self.hk_e2 += mul(gn.k_hk, e * e - self.hk_e2, 30)
+
+
+def heading_predict(self, gn):
+    """Every sample: delta follows the bias, the covariance grows; once per period the update."""
+    s = self.s
+    dt = gn.dt_us
+    self.delta = wrap_t28(self.delta - mul(self.hk_b, dt, 20))
+    p01 = self.hk_p01
+    p11 = self.hk_p11
+    a = self.hk_a00 + gn.hk_q00
+    p00 = self.hk_p00 - mul(p01, dt, 23) + mul(mul(p11, dt, 20), dt, 28) + (a >> 24)
+    self.hk_a00 = a & 0xFFFFFF
+    self.hk_p00 = p00 if p00 < s.hk_prec_p else s.hk_prec_p
+    p01 -= mul(p11, dt, 24)             # |P01| <= sqrt(P00 P11) at their caps: no field for hours
+    lim = self.hk_p01_max
+    self.hk_p01 = lim if p01 > lim else (-lim if p01 < -lim else p01)
+    a = self.hk_a11 + gn.hk_q11
+    p11 += a >> 24
+    self.hk_a11 = a & 0xFFFFFF
+    self.hk_p11 = p11 if p11 < s.hk_bvar_max_p else s.hk_bvar_max_p
+    self.hk_t += dt
+    if self.hk_t < s.hk_period_us:
+        return
+    self.hk_t = 0
+    n = self.hk_n
+    if not n:
+        return
+    z = div(self.hk_sum, n, 0) << 12        # the period's mean error, turn28
+    self.hk_sum = 0
+    self.hk_n = 0
+    p00 = self.hk_p00
+    p01 = self.hk_p01
+    e2 = self.hk_e2
+    if e2 > s.hk_rmax_p >> 4:
+        e2 = s.hk_rmax_p >> 4
+    r = (e2 << 4) - p00
+    if r < s.hk_rmin_p:
+        r = s.hk_rmin_p
+    elif r > s.hk_rmax_p:
+        r = s.hk_rmax_p
+    sv = p00 + r
+    k0 = div(p00, sv, 15)                   # Q15
+    k1 = div(p01, sv, 16)                   # P01 / S in 2^-20 per 2^20 us
+    self.delta = wrap_t28(self.delta + mul(k0, z, 15))
+    b = self.hk_b + mul(k1, z, 20)
+    lim = s.hk_bmax_t28
+    self.hk_b = lim if b > lim else (-lim if b < -lim else b)
+    self.hk_p11 -= mul(k1, p01, 16)
+    self.hk_p01 = p01 - mul(k0, p01, 15)
+    self.hk_p00 = p00 - mul(k0, p00, 15)

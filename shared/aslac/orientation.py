@@ -21,9 +21,10 @@ Not ported: the impact rejection (off by default in the float reference too) and
 (counts cannot be NaN).
 """
 from shared.compat import const
-from shared.fx import SMALL_MAX, div, mul, rshift
+from shared.fx import SMALL_MAX, div, isqrt, mul, rshift
 from shared.fx_quat28 import q28_integrate_into, q28_mul_into, q28_renorm_into, q28_to_q14_into
-from shared.aslac.heading import mag_update, wrap_t28
+from shared.aslac.heading import (heading_predict, heading_start, heading_step, mag_update,
+                                  wrap_t28)
 from shared.aslac.inclination import init_mean, lowpass, tilt_correct
 from shared.fx_trig import cos14, sin14
 from shared.fx_quat import qmatrix_into
@@ -65,6 +66,19 @@ class Orientation:
         self.u = [0, 0, 0]               # tilt_correct: the low-pass direction in E' (Q28)
         self.delta = 0                   # turn28
         self.heading_init = False
+        # heading Kalman filter (shared.aslac.heading; settings.heading_kf)
+        self.hk_on = False
+        self.hk_b = 0                    # turn28 per 2^20 us
+        self.hk_p00 = 0
+        self.hk_p01 = 0
+        self.hk_p11 = 0
+        self.hk_a00 = 0                  # process-noise remainders, Q24
+        self.hk_a11 = 0
+        self.hk_sum = 0                  # this period's field heading errors, turn16
+        self.hk_n = 0
+        self.hk_t = 0                    # us into the period
+        self.hk_e2 = s.hk_e2_init        # their mean square, turn16^2
+        self.hk_p01_max = isqrt(s.hk_prec_p) * isqrt(s.hk_bvar_max_p)   # Q4 x Q12 -> Q8
         self.bias = [0, 0, 0]            # rad/s Q26
         self.bias_var = s.bias_var0_q40
         self.acc_init = False
@@ -337,6 +351,8 @@ class Orientation:
                     x = -lim
                 b[i] = x
         # heading from the magnetometer
+        if self.hk_on:
+            heading_predict(self, gn)
         used = False
         if use_mag and not self.reinit:
             snap = self.heading_snap and self.init_us < 0 and self.heading_init
@@ -350,8 +366,10 @@ class Orientation:
                     self.heading_snap = False
                     err = wrap_t28(self.delta - d0)
                     if -_SNAP_T28 <= err <= _SNAP_T28:    # small: the ordinary filter step
-                        k = gn.k_mag_recover if self.recover_mag_us > 0 else gn.k_mag
-                        self.delta = wrap_t28(d0 + mul(k, err, 30))
+                        self.delta = d0
+                        heading_step(self, err, gn)
+                    elif s.heading_kf:                    # taken at once: not known well
+                        heading_start(self, False)
         if not used:
             flags |= MAG_REJECTED
         self.gap_reset = False

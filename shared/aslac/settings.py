@@ -71,6 +71,12 @@ FIELDS = (
     "short_gap_us",
     # eq. 13: a fix axis beyond this many sigma (Q8) of its innovation is Huber-weighted (0: off)
     "huber_q8",
+    # orientation heading as a Kalman filter (1; 0: first-order tau_mag): period of the field's
+    # update, its mean-square time constant and start, variance clamps, priors and caps, bias
+    # clamp, process noise per us (Q24; at most 1023); units in shared.aslac.heading
+    "heading_kf", "hk_period_us", "hk_adapt_us", "hk_e2_init", "hk_rmin_p", "hk_rmax_p",
+    "hk_p0_p", "hk_prec_p", "hk_b0_p", "hk_bvar_max_p", "hk_bmax_t28", "hk_q00_q24_us",
+    "hk_q11_q24_us",
 )
 
 
@@ -79,11 +85,12 @@ FIELDS = (
 DEFAULTS_100HZ = (
     100, 10000, 8573, 4286389, 212619, 21261513, 30000000, 2000000, 500000, 1500000, 208980,
     2794467, 2560000, 83732599, 33493, 83732599, 5856353, 4473924, 4194304, 3277, 1456, 2000000,
-    20000000, 3277, 28429, 32623, 250000, 15000, 500000, 37480660, 4000000, 10000000, 1000000,
-    5000, 8192, 1966, 1966, 9830, 2000000, 20000000, 1500000, 40000, 65208, 230400, 640000,
-    640000, 4, 150000, 3000000, 1000000, 27648, 1000000, 5, 536870911, 50000, 94372, 109951163,
-    109951163, 230400, 100, 2000000, 1, 1, 2, 1, 10240000, 102400, 1, 2000000, 2145, 2145338, 25,
-    0, 2, 42949673, 40960000, 154619, 25600, 209715, 1000000, 50, 4096, 2046, 100000, 512,
+    20000000, 3277, 28429, 32623, 250000, 15000, 500000, 37480660, 4000000, 10000000, 1000000, 5000,
+    8192, 1966, 1966, 9830, 2000000, 20000000, 1500000, 40000, 65208, 230400, 640000, 640000, 4,
+    150000, 3000000, 1000000, 27648, 1000000, 5, 536870911, 50000, 94372, 109951163, 109951163,
+    230400, 100, 2000000, 1, 1, 2, 1, 10240000, 102400, 1, 2000000, 2145, 2145338, 25, 0, 2,
+    42949673, 40960000, 154619, 25600, 209715, 1000000, 50, 4096, 2046, 100000, 512, 1, 1000000,
+    3000000, 828504, 530243, 477218588, 2120972, 53024288, 59700, 5970004, 390937, 890, 225,
 )
 
 
@@ -153,6 +160,9 @@ class Gains:
         self.k_base = 0
         self.k_level = 0
         self.k_chain = 0          # chain heading EMA gain min(1, dt / tau), Q30
+        self.k_hk = 0             # heading filter: the field errors' mean-square gain, Q30
+        self.hk_q00 = 0           # heading filter: process noise of this step, Q24
+        self.hk_q11 = 0
 
     def update(self, s, dt_us):
         """Fill for a step of dt_us microseconds (clamped to 0..1 s)."""
@@ -172,6 +182,9 @@ class Gains:
         self.k_smooth = lp_gain_q30(dt_us, s.smooth_tau_us)
         self.k_base = lp_gain_q30(dt_us, s.baseline_tau_us)
         self.k_level = lp_gain_q30(dt_us, s.loaded_tau_us)
+        self.k_hk = lp_gain_q30(dt_us, s.hk_adapt_us) if s.hk_adapt_us > 0 else SMALL_MAX
+        self.hk_q00 = s.hk_q00_q24_us * dt_us      # <= 1023 * 10^6 < 2^30
+        self.hk_q11 = s.hk_q11_q24_us * dt_us
         # the float reference's chain EMA uses the linear gain min(1, dt / tau) (pipeline._ema)
         if s.chain_tau_us <= dt_us:
             self.k_chain = SMALL_MAX
