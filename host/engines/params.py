@@ -48,14 +48,15 @@ def pipeline_options(options=None):
     return po
 
 
-def _heading_kf_values(op):
-    """The heading filter's settings (shared.aslac.heading units) from OrientationParams."""
+def _heading_kf_values(op, po):
+    """The heading filter's settings (shared.aslac.heading units) from OrientationParams,
+    switched by PipelineOptions.heading_kf."""
     t16 = 65536.0 / (2.0 * math.pi)            # turn16 per rad
     per_mus = (1 << 20) / 1e6                  # seconds per 2^20 us
     ang = lambda deg: math.radians(deg) * t16                  # noqa: E731  turn16
     rate = lambda dps: math.radians(dps) * t16 * per_mus       # noqa: E731  turn16 / 2^20 us
     return {
-        "heading_kf": 1 if op.heading_kf else 0,
+        "heading_kf": 1 if op.heading_kf and getattr(po, "heading_kf", True) else 0,
         "hk_period_us": int(round(op.heading_kf_period_s * 1e6)),
         "hk_adapt_us": int(round(op.mag_adapt_s * 1e6)),
         "hk_e2_init": int(round(ang(op.mag_sigma_init_deg) ** 2)),
@@ -173,7 +174,7 @@ def settings_values(rate_hz=100.0, options=None):
         "short_gap_us": int(round(op.short_gap_s * 1e6)),
         "huber_q8": int(round(getattr(fp, "huber_sigma", 0.0) * 256)),
     }
-    v.update(_heading_kf_values(op))
+    v.update(_heading_kf_values(op, po))
     missing = [f for f in fset.FIELDS if f not in v]
     if missing:
         raise AssertionError("settings_values: no value for %s" % missing)
@@ -278,9 +279,10 @@ def float_orientation(rec, hard_ut, options=None):
         mag = d["mag"]
         if po.mag_hard_iron and mag is not None:
             mag = np.asarray(mag, float) - hard_ut[seg]
-        op = None
+        op = orientation.OrientationParams(heading_kf=bool(po.heading_kf))
         if seg == "pelvis" and po.pelvis_tau_acc_s is not None:
-            op = orientation.OrientationParams(tau_acc_s=float(po.pelvis_tau_acc_s))
+            op = orientation.OrientationParams(tau_acc_s=float(po.pelvis_tau_acc_s),
+                                               heading_kf=bool(po.heading_kf))
         out[seg] = orientation.estimate_orientation(d["acc"], d["gyr"], mag, rate,
                                                     static_mask=static, t=t, params=op)
     return out

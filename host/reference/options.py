@@ -52,6 +52,9 @@ class PipelineOptions:
     huber_sigma: the kinematic fixes' robust (Huber) weight beyond this many sigma of the
       innovation (velocity.FilterParams.huber_sigma; 0: the paper's plain update). Used where
       `filter` is not given.
+    heading_kf: every orientation filter's heading as the Kalman filter with a learnt
+      magnetometer variance (OrientationParams.heading_kf, beyond the paper; False: the
+      first-order step of tau_mag_s, as in PAPER).
     filter / noise: velocity.FilterParams and kinematics.KinematicNoise.
     progress: optional callable(stage_name, fraction) for long recordings."""
 
@@ -62,8 +65,9 @@ class PipelineOptions:
                  mag_hard_iron=True, chain_reference="pelvis", pelvis_tau_acc_s=10.0,
                  bias_frame="world", still_fix_s=0.25, filter=None,
                  noise=None, progress=None, error_state="auto", error_state_params=None,
-                 error_state_min_static_s=1.0, huber_sigma=2.0):
+                 error_state_min_static_s=1.0, huber_sigma=2.0, heading_kf=True):
         self.bias_mode = bias_mode
+        self.heading_kf = heading_kf
         self.huber_sigma = huber_sigma
         self.smooth = smooth
         self.chain_heading = chain_heading
@@ -104,4 +108,4 @@ class PipelineOptions:
 # calibration instead (shared/aslac/calibration.py hard_<seg>_c; zero for a raw recording)
 PAPER = {"bias_mode": "window", "chain_heading": False, "smooth": False, "still_fix_s": None,
          "wobble_weighting": False, "mag_hard_iron": False, "pelvis_tau_acc_s": None,
-         "error_state": False, "huber_sigma": 0.0}
+         "error_state": False, "huber_sigma": 0.0, "heading_kf": False}

@@ -272,9 +272,10 @@ def run(rec, options=None):
         if opts.mag_hard_iron and mag is not None:
             from host.reference.magcal import fit_hard_iron
             mag = np.asarray(mag, float) - fit_hard_iron(mag)[0]
-        op = None
+        op = orientation.OrientationParams(heading_kf=bool(opts.heading_kf))
         if seg == "pelvis" and opts.pelvis_tau_acc_s is not None:
-            op = orientation.OrientationParams(tau_acc_s=float(opts.pelvis_tau_acc_s))
+            op = orientation.OrientationParams(tau_acc_s=float(opts.pelvis_tau_acc_s),
+                                               heading_kf=bool(opts.heading_kf))
         orient[seg] = orientation.estimate_orientation(d["acc"], d["gyr"], mag, rate,
                                                        static_mask=static, t=t, params=op)
         of = np.asarray(orient[seg].flags)

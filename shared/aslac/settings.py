@@ -183,8 +183,10 @@ class Gains:
         self.k_base = lp_gain_q30(dt_us, s.baseline_tau_us)
         self.k_level = lp_gain_q30(dt_us, s.loaded_tau_us)
         self.k_hk = lp_gain_q30(dt_us, s.hk_adapt_us) if s.hk_adapt_us > 0 else SMALL_MAX
-        self.hk_q00 = s.hk_q00_q24_us * dt_us      # <= 1023 * 10^6 < 2^30
-        self.hk_q11 = s.hk_q11_q24_us * dt_us
+        q = s.hk_q00_q24_us                        # at most 1023: q * dt <= 1023 * 10^6 < 2^30
+        self.hk_q00 = (q if q < 1024 else 1023) * dt_us
+        q = s.hk_q11_q24_us
+        self.hk_q11 = (q if q < 1024 else 1023) * dt_us
         # the float reference's chain EMA uses the linear gain min(1, dt / tau) (pipeline._ema)
         if s.chain_tau_us <= dt_us:
             self.k_chain = SMALL_MAX

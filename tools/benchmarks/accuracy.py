@@ -35,7 +35,8 @@ SCENARIO_OF = {"walk": "loop", "jog": "jog", "jump": "jumpwalk", "stand": "stand
 VARIANTS = {
     "default": {},
     "paper": {"bias_mode": "window", "chain_heading": False, "mag_hard_iron": False,
-              "pelvis_tau_acc_s": None, "error_state": False, "huber_sigma": 0.0},   # = pipeline.PAPER
+              "pelvis_tau_acc_s": None, "error_state": False, "huber_sigma": 0.0,
+              "heading_kf": False},                                                 # = pipeline.PAPER
     "nofinetune": {"bias_mode": "none", "error_state": False},
     "nochain": {"chain_heading": False},
     "nomagcal": {"mag_hard_iron": False},
