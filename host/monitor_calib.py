@@ -10,9 +10,11 @@ Steps and the commands of shared.protocol (schema.OP_TABLE) each one sends:
           with the session's body/mount sidecar): host.reference orientation (gyro biases),
           calibration (mount corrections in degrees, loose-strap / upside-down warnings) and
           contact (FSR thresholds learnt)
-  write   set_mount(sensor, roll, pitch, yaw mrad) per IMU, set_body(mm), config_set of the FSR
-          on-thresholds (keys FSR_THRESHOLD_KEY0..+3, ADC counts), config_save; every command
-          must be acked, a nack fails the flow with its reason
+  write   set_mount(sensor, roll, pitch, yaw mrad) per IMU, set_body(mm), config_save; every
+          command must be acked, a nack fails the flow with its reason. The FSR thresholds are
+          shown, not written: the board's contact detector learns each sensor's range itself
+          (its on/off levels are fractions of that range), and the firmware has no threshold
+          keys (config keys 20..28 are the mounts: writing thresholds there overwrote them)
 The stand-in device (host.demo_source) acks these; the firmware stores them in config.json.
 """
 import time
@@ -23,7 +25,6 @@ from shared.protocol import NACK, OP
 
 STILL_S = 3
 WALK_STEPS = 10
-FSR_THRESHOLD_KEY0 = 20
 ANKLE_HEIGHT_MM = 80
 ACK_TIMEOUT_S = 3.0
 SEGMENTS = ("pelvis", "thigh", "shank")
@@ -139,8 +140,6 @@ class CalibrationFlow:
         hip = int(np.clip(round(1000 * abs(L["pelvis_to_hip_m"][1])), 0, 400))
         self._send("set_body", int(round(1000 * L["thigh_length_m"])), int(round(1000 * L["shank_length_m"])),
                    ANKLE_HEIGHT_MM, hip)
-        for j, th in enumerate(r["fsr_threshold"]):
-            self._send("config_set", FSR_THRESHOLD_KEY0 + j, int(np.clip(round(th * 65535), 0, 65535)))
         self._send("config_save")
 
     def text(self):
@@ -152,11 +151,12 @@ class CalibrationFlow:
                 lines.append("%-6s bias %+.2f %+.2f %+.2f deg/s" % (s, b[0], b[1], b[2]))
             lines.append("mount corr " + "  ".join("%s %.1f" % (s[:2], r["mount_correction_deg"].get(s, 0.0))
                                                   for s in SEGMENTS) + " deg")
-            lines.append("FSR on " + " ".join("%.3f" % x for x in r["fsr_threshold"]))
+            lines.append("FSR on " + " ".join("%.3f" % x for x in r["fsr_threshold"])
+                         + " (learnt; the board learns its own)")
         for wtext in self.warnings[:3]:
             lines.append("WARNING " + wtext[:60])
         return "\n".join(lines)
 
 
-_OPS_USED = (OP.raw_on, OP.calibrate_static, OP.calibrate_walk, OP.set_mount, OP.set_body, OP.config_set,
+_OPS_USED = (OP.raw_on, OP.calibrate_static, OP.calibrate_walk, OP.set_mount, OP.set_body,
              OP.config_save)   # all in schema.OP_TABLE (import fails loudly if one is renamed)

@@ -52,9 +52,10 @@ def test_flow_shows_countdown_progress_result_and_writes_config(demo_session):
     assert all(0.0 < x < 1.0 for x in r["fsr_threshold"])
     assert not [w for w in flow.warnings if "upside" in w]
     ops = [c[0] for c in dev.commands]
+    # no config_set: the firmware's keys 20..28 are the mounts just written (docs/protocol.md),
+    # it has no FSR threshold keys (its contact detector learns each sensor's range)
     assert ops[ops.index("raw_on"):] == ["raw_on", "calibrate_static", "calibrate_walk", "set_mount", "set_mount",
-                                         "set_mount", "set_body", "config_set", "config_set", "config_set",
-                                         "config_set", "config_save"]
+                                         "set_mount", "set_body", "config_save"]
     assert dev.commands[ops.index("calibrate_static")][2][0] == 3
     assert dev.commands[ops.index("set_body")][2][:2] == [round(1000 * rec.meta["body"]["thigh_length_m"]),
                                                           round(1000 * rec.meta["body"]["shank_length_m"])]
