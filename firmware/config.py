@@ -17,10 +17,12 @@ been set (`aslac_ready()`), until then `state` says `initialising` and carries z
 import json
 import os
 
+from shared.protocol.schema import CONFIG_KEY_CALIBRATION0, CONFIG_KEY_SETTINGS0
+
 SCHEMA_VERSION = 1
 SMALL = 1073741823          # |value| limit of config_set (small ints on MicroPython)
-SETTINGS_KEY0 = 100
-CALIBRATION_KEY0 = 200
+SETTINGS_KEY0 = CONFIG_KEY_SETTINGS0     # (shared/protocol/schema.py declares the key map)
+CALIBRATION_KEY0 = CONFIG_KEY_CALIBRATION0
 N_SETTINGS = 100            # key room (100..199, 200..255); the real counts come from shared.aslac
 N_CALIBRATION = 56
 

@@ -21,9 +21,10 @@ from host.monitor_estimate import HostFilter
 from shared.aslac.calibration import FIELDS as CAL_FIELDS
 from shared.aslac.settings import FIELDS as SET_FIELDS
 from shared.protocol import NACK, OP
+from shared.protocol.schema import CONFIG_KEY_CALIBRATION0, CONFIG_KEY_SETTINGS0
 
-SETTINGS_KEY0 = 100          # the firmware's config key ids (firmware/config.py, docs/protocol.md)
-CALIBRATION_KEY0 = 200
+SETTINGS_KEY0 = CONFIG_KEY_SETTINGS0          # the config key ids (docs/protocol.md)
+CALIBRATION_KEY0 = CONFIG_KEY_CALIBRATION0
 WINDOW = 8
 TIMEOUT_S = 0.5
 RETRIES = 3

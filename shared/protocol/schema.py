@@ -209,3 +209,9 @@ OP_TABLE = (
     (17, "ping", (("nonce", 0, 65535, "count"),), "ack.result = nonce"),
     (18, "reboot", (), "reset the board after the ack is sent"),
 )
+
+# config_get / config_set key ids of the filter's integer values (firmware/config.py holds them,
+# host.monitor_fetch reads them): shared.aslac Settings values in FIELDS order from this key
+# (room for 100), Calibration values from the next (room for 56, up to key 255)
+CONFIG_KEY_SETTINGS0 = 100
+CONFIG_KEY_CALIBRATION0 = 200
