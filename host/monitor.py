@@ -88,7 +88,7 @@ class Channel:
         w = self.wearer
         if self.fetch is not None and w.restarts != self._fetch_restarts:
             # the device rebooted (a new config may have been deployed): read it again
-            if w.host_filter is not None and w.host_filter.source.startswith("device "):
+            if w.host_filter is not None and w.host_filter is self.fetch.attached:
                 w.host_filter = None
             self.listeners.remove(self.fetch.on_frame)
             self.fetch = None
@@ -107,7 +107,8 @@ class Channel:
             w.filter_note = "filter config not read from the device: " + f.error
         elif f.done:
             try:
-                w.attach_host_filter(f.host_filter("device %s" % self.port))
+                f.attached = f.host_filter("device %s" % self.port)
+                w.attach_host_filter(f.attached)
             except ValueError as e:
                 f.error = str(e)
                 w.filter_note = str(e)

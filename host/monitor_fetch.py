@@ -42,6 +42,7 @@ class ConfigFetch:
         self.pending = {}                    # command seq -> (key, sent at s, tries)
         self.values = {}                     # key -> value read
         self.error = None
+        self.attached = None                 # the HostFilter built from them (host.monitor)
 
     @property
     def done(self):

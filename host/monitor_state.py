@@ -126,7 +126,8 @@ class Wearer:
         """Use `hf` from now on; the raw frames since the board's filter start are stepped through
         it first, and the zero states shown meanwhile are replaced by its estimate."""
         self.host_filter = hf
-        backlog, self._backlog = list(self._backlog), collections.deque(maxlen=BACKLOG_SAMPLES)
+        backlog = list(self._backlog)
+        self._backlog.clear()
         if not backlog or self.board_filter:
             return
         t0 = backlog[0][0]

@@ -48,15 +48,14 @@ def pipeline_options(options=None):
     return po
 
 
-def _heading_kf_values(op, po):
-    """The heading filter's settings (shared.aslac.heading units) from OrientationParams,
-    switched by PipelineOptions.heading_kf."""
+def _heading_kf_values(op):
+    """The heading filter's settings (shared.aslac.heading units) from OrientationParams."""
     t16 = 65536.0 / (2.0 * math.pi)            # turn16 per rad
     per_mus = (1 << 20) / 1e6                  # seconds per 2^20 us
     ang = lambda deg: math.radians(deg) * t16                  # noqa: E731  turn16
     rate = lambda dps: math.radians(dps) * t16 * per_mus       # noqa: E731  turn16 / 2^20 us
     return {
-        "heading_kf": 1 if op.heading_kf and getattr(po, "heading_kf", True) else 0,
+        "heading_kf": 1 if op.heading_kf else 0,
         "hk_period_us": int(round(op.heading_kf_period_s * 1e6)),
         "hk_adapt_us": int(round(op.mag_adapt_s * 1e6)),
         "hk_e2_init": int(round(ang(op.mag_sigma_init_deg) ** 2)),
@@ -80,12 +79,11 @@ def settings_values(rate_hz=100.0, options=None):
     from host.reference.contact import ContactParams
     from host.reference.kinematics import KinematicNoise
     from host.reference.orientation_filter import _butter2
-    from host.reference.orientation_params import OrientationParams
     from host.reference.velocity import FilterParams
     if not rate_hz > 0:
         raise ValueError("settings_values: rate_hz must be > 0, got %r" % (rate_hz,))
     po = pipeline_options(options)
-    op, cp = OrientationParams(), ContactParams()
+    op, cp = po.orientation_params("thigh"), ContactParams()   # thigh and shank's settings
     fp = po.filter or FilterParams(bias_mode=po.bias_mode, huber_sigma=po.huber_sigma)
     kn = KinematicNoise()
     from host.reference.error_state import ErrorStateParams
@@ -98,7 +96,7 @@ def settings_values(rate_hz=100.0, options=None):
 
     lpa, lpb = lp(op.tau_acc_s)
     lfa, lfb = lp(op.tau_acc_recover_s)
-    lppa, lppb = lp(op.tau_acc_s if po.pelvis_tau_acc_s is None else float(po.pelvis_tau_acc_s))
+    lppa, lppb = lp(po.orientation_params("pelvis").tau_acc_s)
     c4 = 16.0
     v = {
         "rate_hz": int(round(rate_hz)), "nominal_us": int(round(nominal_us)),
@@ -174,7 +172,7 @@ def settings_values(rate_hz=100.0, options=None):
         "short_gap_us": int(round(op.short_gap_s * 1e6)),
         "huber_q8": int(round(getattr(fp, "huber_sigma", 0.0) * 256)),
     }
-    v.update(_heading_kf_values(op, po))
+    v.update(_heading_kf_values(op))
     missing = [f for f in fset.FIELDS if f not in v]
     if missing:
         raise AssertionError("settings_values: no value for %s" % missing)
@@ -279,12 +277,9 @@ def float_orientation(rec, hard_ut, options=None):
         mag = d["mag"]
         if po.mag_hard_iron and mag is not None:
             mag = np.asarray(mag, float) - hard_ut[seg]
-        op = orientation.OrientationParams(heading_kf=bool(po.heading_kf))
-        if seg == "pelvis" and po.pelvis_tau_acc_s is not None:
-            op = orientation.OrientationParams(tau_acc_s=float(po.pelvis_tau_acc_s),
-                                               heading_kf=bool(po.heading_kf))
         out[seg] = orientation.estimate_orientation(d["acc"], d["gyr"], mag, rate,
-                                                    static_mask=static, t=t, params=op)
+                                                    static_mask=static, t=t,
+                                                    params=po.orientation_params(seg))
     return out
 
 

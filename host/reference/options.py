@@ -96,6 +96,15 @@ class PipelineOptions:
         self.error_state_params = error_state_params
         self.error_state_min_static_s = error_state_min_static_s
 
+    def orientation_params(self, seg):
+        """The OrientationParams of segment `seg`'s filter under these options (the pelvis's
+        inclination time constant, the heading filter)."""
+        from host.reference.orientation_params import OrientationParams
+        kw = {"heading_kf": bool(self.heading_kf)}
+        if seg == "pelvis" and self.pelvis_tau_acc_s is not None:
+            kw["tau_acc_s"] = float(self.pelvis_tau_acc_s)
+        return OrientationParams(**kw)
+
     def use_error_state(self, static_s):
         """Whether the 7-state filter runs for a recording with this declared static start."""
         if self.error_state != "auto":

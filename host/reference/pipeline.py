@@ -272,12 +272,9 @@ def run(rec, options=None):
         if opts.mag_hard_iron and mag is not None:
             from host.reference.magcal import fit_hard_iron
             mag = np.asarray(mag, float) - fit_hard_iron(mag)[0]
-        op = orientation.OrientationParams(heading_kf=bool(opts.heading_kf))
-        if seg == "pelvis" and opts.pelvis_tau_acc_s is not None:
-            op = orientation.OrientationParams(tau_acc_s=float(opts.pelvis_tau_acc_s),
-                                               heading_kf=bool(opts.heading_kf))
         orient[seg] = orientation.estimate_orientation(d["acc"], d["gyr"], mag, rate,
-                                                       static_mask=static, t=t, params=op)
+                                                       static_mask=static, t=t,
+                                                       params=opts.orientation_params(seg))
         of = np.asarray(orient[seg].flags)
         flags[(of & 1) != 0] |= ORIENT_ACC_REJECTED
         flags[(of & 2) != 0] |= ORIENT_MAG_REJECTED
