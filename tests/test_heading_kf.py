@@ -90,3 +90,39 @@ def test_the_board_heading_filter_follows_the_float_one():
         # the integer filter within 0.05 deg RMS of the float one (measured 0.005 / 0.028 /
         # 0.006); the board's first-order step is not it (0.66 / 7.7 / 0.31)
         assert rms(d) < 0.05 and rms(d_fo) > 3 * rms(d), (seg, rms(d), rms(d_fo))
+
+
+@pytest.mark.parametrize("rms_deg", [0.5, 20.0, 60.0])
+def test_the_board_heading_update_takes_the_float_ones_variance(rms_deg):
+    """One period's update from the same state, for a field whose errors' RMS is below, inside and
+    above the variance clamps (1-30 deg): R = mean square - P00 clamped, on both sides (the board
+    once clamped the mean square before subtracting P00, a gain 3 % high at 60 deg)."""
+    import math
+    from types import SimpleNamespace
+    from host.engines import params
+    from host.reference.orientation_filter import OrientationFilter
+    from shared.aslac import heading
+    from shared.aslac.settings import Gains, Settings
+    op = OrientationParams()
+    s = Settings(params.settings_values(100.0))
+    turn16 = 65536.0 / (2.0 * math.pi)
+    p00, p11, z = math.radians(5.0) ** 2, math.radians(0.05) ** 2, math.radians(20.0)
+    n = 100
+    fl = SimpleNamespace(p=op, delta=0.0, hk_b=0.0, hk_p00=p00, hk_p01=0.0, hk_p11=p11,
+                         hk_t=op.heading_kf_period_s - 0.01, hk_sum=z * n, hk_n=n,
+                         hk_e2=math.radians(rms_deg) ** 2)
+    OrientationFilter._heading_predict(fl, 0.01)
+    bd = SimpleNamespace(s=s, delta=0, hk_b=0, hk_p00=int(round(p00 * turn16 ** 2 * 16)),
+                         hk_p01=0, hk_p11=int(round(p11 * turn16 ** 2 * 4096)), hk_a00=0,
+                         hk_a11=0, hk_t=s.hk_period_us - 10000, hk_sum=int(round(z * turn16)) * n,
+                         hk_n=n, hk_e2=int(round((math.radians(rms_deg) * turn16) ** 2)),
+                         hk_p01_max=int(math.isqrt(s.hk_prec_p) * math.isqrt(s.hk_bvar_max_p)))
+    gn = Gains()
+    gn.update(s, 10000)
+    heading.heading_predict(bd, gn)
+    assert fl.hk_n == 0 and bd.hk_n == 0             # both took their period's update
+    d_float = math.degrees(fl.delta)
+    d_board = bd.delta * 360.0 / (1 << 28)
+    # delta moves by k0 z = P00 / (P00 + R) * 20 deg: 19.0 / 6.0 / 0.54 deg; the board within
+    # 0.2 % of it (the 60 deg case was 0.556 against 0.540 before)
+    assert d_float > 0.4 and abs(d_board - d_float) < 0.002 * d_float + 1e-4, (d_board, d_float)

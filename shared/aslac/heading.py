@@ -161,14 +161,15 @@ def heading_predict(self, gn):
     self.hk_n = 0
     p00 = self.hk_p00
     p01 = self.hk_p01
-    e2 = self.hk_e2
-    if e2 > s.hk_rmax_p >> 4:
-        e2 = s.hk_rmax_p >> 4
-    r = (e2 << 4) - p00
-    if r < s.hk_rmin_p:
-        r = s.hk_rmin_p
-    elif r > s.hk_rmax_p:
-        r = s.hk_rmax_p
+    q = self.hk_e2 - (p00 >> 4)             # mean square - P00 at turn16^2 (may be < 0)
+    if q > s.hk_rmax_p >> 4:                # R = mean square - P00 clamped as the float's:
+        r = s.hk_rmax_p                     # (q << 4) stays within hk_rmax_p < 2^30
+    else:
+        r = (q << 4) - (p00 & 15)
+        if r < s.hk_rmin_p:
+            r = s.hk_rmin_p
+        elif r > s.hk_rmax_p:
+            r = s.hk_rmax_p
     sv = p00 + r
     k0 = div(p00, sv, 15)                   # Q15
     k1 = div(p01, sv, 16)                   # P01 / S in 2^-20 per 2^20 us
