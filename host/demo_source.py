@@ -172,6 +172,8 @@ class DemoDevice(PtyPort):
         self._lock = threading.Lock()
         self.master = self.slave = None
         self._pending_events = []
+        self._cal = None            # calibration running, as the firmware's: (1, until_ts) or (2, steps)
+        self._steps_now = 0         # the `steps` of the newest state sent
         self.restore()
         self._thread = threading.Thread(target=self._run, name="demo-device", daemon=True)
         self._thread.start()
@@ -232,6 +234,8 @@ class DemoDevice(PtyPort):
                     if self._stop.is_set():
                         return
                     frame = self._frame(ts, kind, vals)
+                    if kind == "state":
+                        self._steps_now = vals[-1]
                     if frame is not None:
                         self._write(bytes(frame))
                 if not self.loop:
@@ -260,9 +264,17 @@ class DemoDevice(PtyPort):
                 self.commands.append(("nack", op, a))
                 self._write(bytes(self.enc.nack(self._t_us(ts), f.seq, op, reason)))
                 continue
+            if layout.OP.name_of(op) in ("calibrate_static", "calibrate_walk") and self._cal:
+                self.commands.append(("nack", op, a))       # the firmware: one at a time
+                self._write(bytes(self.enc.nack(self._t_us(ts), f.seq, op, layout.NACK.busy)))
+                continue
             self.commands.append((layout.OP.name_of(op), op, a))
             result = self._execute(op, a, ts)
             self._write(bytes(self.enc.ack(self._t_us(ts), f.seq, op, result)))
+        cal = self._cal
+        if cal and ((cal[0] == 1 and ts >= cal[1]) or (cal[0] == 2 and self._steps_now >= cal[1])):
+            self._cal = None
+            self._pending_events.append((ts, (EVENT.calibration_done, 0, cal[0])))
         for ev in [e for e in self._pending_events if e[0] <= ts]:
             self._pending_events.remove(ev)
             frame = self._frame(ts, "hello", None) if ev[1] == "hello" else self.enc.event(self._t_us(ts), *ev[1])
@@ -280,10 +292,10 @@ class DemoDevice(PtyPort):
             self.config[a[0]] = a[1]
         elif name == "config_get":
             return self.config.get(a[0], 0)
-        elif name == "calibrate_static":
-            self._pending_events.append((ts + a[0], (EVENT.calibration_done, 0, 1)))
-        elif name == "calibrate_walk":
-            self._pending_events.append((ts + 0.55 * a[0], (EVENT.calibration_done, 0, 2)))
+        elif name == "calibrate_static":            # done after a[0] s (the wearer stands)
+            self._cal = (1, ts + a[0])
+        elif name == "calibrate_walk":              # done after a[0] more right-foot steps
+            self._cal = (2, self._steps_now + a[0])
         elif name in ("set_mount", "set_body"):
             self.config[name + str(a[0] if name == "set_mount" else "")] = list(a)
         return 0

@@ -4,8 +4,11 @@
     flow.text()                          # what the calibration panel shows now
 
 Steps and the commands of shared.protocol (schema.OP_TABLE) each one sends:
-  stand   raw_on, calibrate_static(3): countdown on the device clock while the wearer stands
-  walk    calibrate_walk(10): progress = steps taken (2 per right-foot strike of `state.steps`)
+  stand   raw_on, calibrate_static(3): countdown on the device clock while the wearer stands;
+          the board ends it with the event calibration_done(1), or calibration_failed when a
+          gyro moved: the stand is asked again (at most STAND_TRIES times)
+  walk    calibrate_walk(5): the board counts right-foot steps (`state.steps`) and ends it with
+          calibration_done(2); progress shown = steps taken (2 per right-foot step)
   compute on the host, from the raw packets of both phases (host.session.recording_from_frames
           with the session's body/mount sidecar): host.reference orientation (gyro biases),
           calibration (mount corrections in degrees, loose-strap / upside-down warnings) and
@@ -21,12 +24,15 @@ import time
 
 import numpy as np
 
-from shared.protocol import NACK, OP
+from shared.protocol import EVENT, NACK, OP
 
 STILL_S = 3
 WALK_STEPS = 10
 ANKLE_HEIGHT_MM = 80
 ACK_TIMEOUT_S = 3.0
+STAND_TRIES = 3          # a wearer who moves during the still window is asked again, this often
+EVENT_TIMEOUT_S = 3.0    # the board's calibration_done may come this long after the countdown
+WALK_TIMEOUT_S = 120.0   # device seconds to take the steps before the flow gives up
 SEGMENTS = ("pelvis", "thigh", "shank")
 
 
@@ -45,11 +51,19 @@ class CalibrationFlow:
         self._pending = {}           # seq -> (op name, sent at)
         self._t0 = None
         self._steps0 = 0
+        self._tries = 0
+        self._board = {}             # the board's calibration events: phase -> "done" / "failed"
         channel.listeners.append(self._on_frame)
 
     def _on_frame(self, f):
         if self.stage in ("stand", "walk") and f.name in ("raw", "hello"):
             self.frames.append(f)
+        if f.name == "event" and f.values is not None:
+            code = f.get("code")
+            if code == EVENT.calibration_done and f.get("value") in (1, 2):
+                self._board[f.get("value")] = "done"
+            elif code == EVENT.calibration_failed and self.stage == "stand":
+                self._board[1] = "failed"
         if f.name in ("ack", "nack") and f.values is not None:
             seq = f.get("cmd_seq")
             if seq in self._pending:
@@ -63,6 +77,13 @@ class CalibrationFlow:
             self._fail("link down: %s not sent" % op)
         else:
             self._pending[seq] = (op, time.monotonic())
+
+    def _stand(self):
+        """(Again) ask the board for a still window; the raw packets start over with it."""
+        self._tries += 1
+        self.frames = []
+        self._send("calibrate_static", self.still_s)
+        self.stage, self._t0 = "stand", self.w.t_now
 
     def _fail(self, why):
         self.stage, self.message, self.finished = "failed", why, True
@@ -80,19 +101,32 @@ class CalibrationFlow:
                 self.message = "waiting for the device"
                 return
             self._send("raw_on")
-            self._send("calibrate_static", self.still_s)
-            self.stage, self._t0 = "stand", w.t_now
+            self._stand()
         if self.stage == "stand":
             left = self.still_s - (w.t_now - self._t0)
             self.message = "STAND STILL  %d" % max(1, int(np.ceil(left)))
-            if left <= 0:
-                self._send("calibrate_walk", self.steps)
-                self.stage, self._steps0 = "walk", w.steps
+            if self._tries > 1:
+                self.message += "  (moved: again, %d of %d)" % (self._tries, STAND_TRIES)
+            board = self._board.pop(1, None)
+            if board == "failed":
+                if self._tries >= STAND_TRIES:
+                    return self._fail("the wearer moved during the still window %d times"
+                                      % self._tries)
+                self._stand()
+                return
+            if board == "done":
+                # the board counts right-foot steps: half the steps asked for, 4..40
+                self._send("calibrate_walk", max(4, min(40, (self.steps + 1) // 2)))
+                self.stage, self._steps0, self._t0 = "walk", w.steps, w.t_now
+            elif left < -EVENT_TIMEOUT_S:
+                return self._fail("no calibration_done from the device after the still window")
         if self.stage == "walk":
-            taken = 2 * (w.steps - self._steps0)
+            taken = 2 * ((w.steps - self._steps0) & 0xFFFF)
             self.message = "WALK TEN STEPS  %d / %d" % (min(taken, self.steps), self.steps)
-            if taken >= self.steps:
+            if self._board.pop(2, None) == "done":
                 self.stage = "compute"
+            elif w.t_now - self._t0 > WALK_TIMEOUT_S:
+                return self._fail("%d steps not seen in %d s" % (self.steps, WALK_TIMEOUT_S))
         if self.stage == "compute":
             self.message = "computing"
             try:

@@ -1,0 +1,67 @@
+"""Guided calibration (host.monitor_calib) against the real firmware on the virtual board: the
+commands it sends are the firmware's (acks, busy refusals, calibration events), and what it
+writes is what the board stores and saves. The stand-in device of test_host_calib acks anything,
+so a key clash or a refused command shows only here."""
+import json
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from host import monitor, session
+from host.monitor_calib import STAND_TRIES, CalibrationFlow
+from tests.firmware_common import make_device, run_for, walk
+from tests.test_host_monitor_fetch import BoardLink
+
+STAND_S, WALK_S = 4.5, 8.0
+
+
+def _calibrate(tmp_path, start_s, walk_s=WALK_S):
+    """(device, flow, messages shown) of a flow started start_s into the stand-then-walk."""
+    dev, rig, clock, link, _ = make_device(tmp_path, stand_s=STAND_S, walk_s=walk_s, raw=False)
+    rec, _ = walk(STAND_S, walk_s)
+    side = {k: rec.meta[k] for k in session.SIDECAR_KEYS if k in rec.meta}
+    ch = monitor.Channel("A", "virtual", sidecar=side)
+    ch.link = BoardLink(link)
+    t0 = clock.c.now_us
+    while clock.c.now_us < t0 + int(start_s * 1e6):
+        run_for(dev, clock, 0.02)
+        ch.poll()
+    flow = CalibrationFlow(ch)
+    shown = []
+    while clock.c.now_us < t0 + int((STAND_S + walk_s) * 1e6) and not flow.finished:
+        run_for(dev, clock, 0.02)
+        ch.poll()
+        flow.step()
+        if not shown or shown[-1] != flow.message:
+            shown.append(flow.message)
+    return dev, flow, shown
+
+
+def test_the_flow_calibrates_the_firmware_and_the_board_keeps_what_it_wrote(tmp_path):
+    dev, flow, shown = _calibrate(tmp_path, 0.0)
+    assert flow.stage == "done", flow.message
+    assert shown[1:4] == ["STAND STILL  3", "STAND STILL  2", "STAND STILL  1"]
+    walked = [int(m.split()[3]) for m in shown if m.startswith("WALK")]
+    assert walked[0] == 0 and walked == sorted(walked) and walked[-1] >= 8
+    # the board's mounts and body are what the flow computed (mrad / mm), in RAM and on disk
+    r = flow.result
+    want = [[int(round(a * 1000)) for a in Rotation.from_matrix(np.asarray(r["mount"][s]))
+             .as_euler("xyz")] for s in ("pelvis", "thigh", "shank")]
+    assert dev.cfg.values["mount"] == want
+    body = dev.cfg.values["body"]
+    assert body["thigh_mm"] == round(1000 * r["lengths"]["thigh_length_m"])
+    assert body["shank_mm"] == round(1000 * r["lengths"]["shank_length_m"])
+    with open(str(tmp_path / "config.json")) as f:
+        saved = json.load(f)
+    assert saved["mount"] == want and saved["body"] == body
+    # the simulated mounts are off by a few degrees: the fit corrects by that much, not more
+    assert all(0.0 < r["mount_correction_deg"][s] < 15.0 for s in ("pelvis", "thigh", "shank"))
+
+
+def test_a_wearer_walking_through_the_still_window_is_asked_again_then_told(tmp_path):
+    dev, flow, shown = _calibrate(tmp_path, STAND_S + 0.3, walk_s=11.0)     # already walking
+    assert flow.stage == "failed"
+    assert flow.message == "the wearer moved during the still window %d times" % STAND_TRIES
+    assert any("(moved: again, 2 of %d)" % STAND_TRIES in m for m in shown)
+    # nothing was written: the mounts of the config the board booted with, no calibration on
+    assert dev.cfg.values["mount"] == [[0, 0, 0]] * 3 and not dev.calibrating
