@@ -35,6 +35,7 @@ def _float_engine(rec, args, progress):
         kw["bias_frame"] = args.bias_frame
     if getattr(args, "error_state", None) is not None:
         kw["error_state"] = args.error_state
+    kw["fix_window_n"] = getattr(args, "fix_window", 0) or 0
     return pipeline.run(rec, pipeline.PipelineOptions(progress=progress, **kw))
 
 
@@ -78,7 +79,7 @@ def _progress_printer(stream, min_interval_s=0.5):
 
 def process(rec_path, out_path, engine="float", smooth=False, bias_mode=None,
             chain_heading=None, quiet=False, stream=sys.stderr, paper=False,
-            sensor_delay_ms=0.0, bias_frame=None, error_state=None):
+            sensor_delay_ms=0.0, bias_frame=None, error_state=None, fix_window=0):
     """Read rec_path, run the engine, write out_path; returns the column dict."""
     from host.recording import read_recording, write_estimate
     if engine not in ENGINES:
@@ -86,7 +87,8 @@ def process(rec_path, out_path, engine="float", smooth=False, bias_mode=None,
                                 % (engine, ", ".join(sorted(ENGINES))))
     args = argparse.Namespace(smooth=smooth, bias_mode=bias_mode, chain_heading=chain_heading,
                               paper=paper, sensor_delay_ms=sensor_delay_ms,
-                              bias_frame=bias_frame, error_state=error_state)
+                              bias_frame=bias_frame, error_state=error_state,
+                              fix_window=fix_window)
     rec = read_recording(rec_path)
     progress = None if quiet else _progress_printer(stream)
     n = len(rec.t)
@@ -128,6 +130,10 @@ def main(argv=None):
                     ">= 1 s with the default bias settings")
     ap.add_argument("--no-error-state", dest="error_state", action="store_false",
                     help="the per-axis acceleration-error state instead")
+    ap.add_argument("--fix-window", type=int, default=0, metavar="N", choices=range(0, 11),
+                    help="windowed kinematic fixes: eq. 5 from rates averaged over +-N samples, "
+                    "the filter N samples behind and predicted forward (beyond the paper, float "
+                    "engine only; 0 = off, default)")
     ap.add_argument("--quiet", action="store_true", help="no progress on stderr")
     args = ap.parse_args(argv)
     from host.recording import RecordingError
@@ -135,7 +141,7 @@ def main(argv=None):
         process(args.recording, args.out, args.engine, args.smooth, args.bias_mode,
                 args.chain_heading, args.quiet, paper=args.paper,
                 sensor_delay_ms=args.sensor_delay_ms, bias_frame=args.bias_frame,
-                error_state=args.error_state)
+                error_state=args.error_state, fix_window=args.fix_window)
     except KeyboardInterrupt:
         print("process: interrupted, %s not written completely" % args.out, file=sys.stderr)
         return 130

@@ -42,6 +42,7 @@ def options_from_args(args):
             kw["bias_frame"] = args.bias_frame
         if getattr(args, "error_state", None) is not None:
             kw["error_state"] = args.error_state
+        kw["fix_window_n"] = getattr(args, "fix_window", 0) or 0
     try:
         return params.pipeline_options(pipeline.PipelineOptions(**kw))
     except ValueError as e:

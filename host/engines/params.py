@@ -39,6 +39,8 @@ def pipeline_options(options=None):
         unsupported.append("wobble_weighting")
     if po.sensor_delay_s:
         unsupported.append("sensor_delay_s")
+    if po.fix_window_n:
+        unsupported.append("fix_window_n (windowed fixes; the float reference only, so far)")
     if po.bias_frame not in ("world", "pelvis"):
         unsupported.append("bias_frame %r (only 'world' and 'pelvis')" % (po.bias_frame,))
     if po.chain_heading and po.chain_reference != "pelvis":

@@ -71,6 +71,22 @@ def root_from_ankle(R_seg, lengths):
     return c["ak"] + c["kh"] + c["hr"]
 
 
+def windowed_rates(omega_world, n_half):
+    """{seg: (N,3)} world rates averaged over a Hann window of +-n_half samples centred on each
+    sample (weights hanning(2 n + 3) without its zero ends, summing to 1), the first and last
+    samples repeated beyond the ends. Sample k needs the rates up to k + n_half."""
+    if n_half <= 0:
+        return omega_world
+    w = np.hanning(2 * n_half + 3)[1:-1]
+    w = w / w.sum()
+    out = {}
+    for seg, om in omega_world.items():
+        om = np.asarray(om, float)
+        pad = np.concatenate([np.repeat(om[:1], n_half, 0), om, np.repeat(om[-1:], n_half, 0)])
+        out[seg] = sum(w[j] * pad[j:j + len(om)] for j in range(2 * n_half + 1))
+    return out
+
+
 def kinematic_root_velocity(R_seg, omega_world, lengths):
     """Eq. 5: (N,3) m/s root velocity assuming the instrumented ankle is still."""
     c = chain_vectors(R_seg, lengths)

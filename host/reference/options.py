@@ -52,6 +52,13 @@ class PipelineOptions:
     huber_sigma: the kinematic fixes' robust (Huber) weight beyond this many sigma of the
       innovation (velocity.FilterParams.huber_sigma; 0: the paper's plain update). Used where
       `filter` is not given.
+    fix_window_n: beyond the paper, off by default (the board does not have it yet): eq. 5 from
+      the world rates averaged over a Hann window of +-fix_window_n samples centred on the fix
+      (soft-tissue ringing of the thigh and shank sensors after an impact is 10-20 Hz; the bones
+      turn slower), so a fix is known fix_window_n samples late; the filter runs that far behind
+      and each output sample is its state predicted forward through the newest eq. 1
+      accelerations (causal: the estimate at t uses nothing after t). See
+      docs/float-reference-changes.md section 15.
     heading_kf: every orientation filter's heading as the Kalman filter with a learnt
       magnetometer variance (OrientationParams.heading_kf, beyond the paper; False: the
       first-order step of tau_mag_s, as in PAPER).
@@ -65,8 +72,12 @@ class PipelineOptions:
                  mag_hard_iron=True, chain_reference="pelvis", pelvis_tau_acc_s=10.0,
                  bias_frame="world", still_fix_s=0.25, filter=None,
                  noise=None, progress=None, error_state="auto", error_state_params=None,
-                 error_state_min_static_s=1.0, huber_sigma=2.0, heading_kf=True):
+                 error_state_min_static_s=1.0, huber_sigma=2.0, heading_kf=True,
+                 fix_window_n=0):
         self.bias_mode = bias_mode
+        if not isinstance(fix_window_n, int) or not 0 <= fix_window_n <= 10:
+            raise ValueError("fix_window_n must be an int 0..10 (samples), not %r" % (fix_window_n,))
+        self.fix_window_n = fix_window_n
         self.heading_kf = heading_kf
         self.huber_sigma = huber_sigma
         self.smooth = smooth

@@ -70,6 +70,14 @@ def _shifted(m, k):
     return out
 
 
+def _widened(m, k):
+    """m or'ed with itself moved by up to k samples either way."""
+    out = m.copy()
+    for j in range(1, k + 1):
+        out |= _shifted(m, j) | _shifted(m, -j)
+    return out
+
+
 def _wrap(a):
     return (a + np.pi) % (2 * np.pi) - np.pi
 
@@ -170,13 +178,21 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
         da = np.linalg.norm(np.diff(a, axis=0, prepend=a[:1]), axis=1)
         extra_var[gap] += (0.5 * da[gap] * (dt[gap] - nominal)) ** 2
     _note(opts, "kinematics", 0.5)
-    z = kinematics.kinematic_root_velocity(R_seg, omega, lengths)
+    nw = opts.fix_window_n          # windowed fixes (beyond the paper): known nw samples late
+    om_fix = kinematics.windowed_rates(omega, nw)
+    if nw:
+        fix[max(0, n - nw):] = False               # their window would end after the recording
+        if bad is not None:                        # a bad rate spoils every window it is in
+            for seg in SEGMENTS:
+                if seg in bad:
+                    fix &= ~_widened(np.asarray(bad[seg]["gyr"], bool), nw)
+    z = kinematics.kinematic_root_velocity(R_seg, om_fix, lengths)
     fix &= np.all(np.isfinite(z), axis=1)
     z = velocity.finite_or(z, 0.0)
     rough = None
     if opts.wobble_weighting:
         rough = {seg: kinematics.rate_roughness(omega[seg]) for seg in SEGMENTS}
-    zcov = kinematics.kinematic_velocity_cov(R_seg, omega, lengths, opts.noise, length_sigma_m,
+    zcov = kinematics.kinematic_velocity_cov(R_seg, om_fix, lengths, opts.noise, length_sigma_m,
                                              rough)
     zvar = velocity.finite_or(np.einsum("nii->ni", zcov), 1.0)
     fp = opts.filter or velocity.FilterParams(bias_mode=opts.bias_mode,
@@ -189,7 +205,8 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
     yaw = None
     if opts.bias_frame == "pelvis":
         yaw = np.arctan2(R_seg["pelvis"][:, 1, 1], R_seg["pelvis"][:, 0, 1])   # y-axis heading
-    if opts.use_error_state(static_s):
+    use_es = opts.use_error_state(static_s)
+    if use_es:
         from host.reference import error_state
         if R_pelvis_sensor is None:
             raise ValueError("estimate: error_state needs R_pelvis_sensor (sensor -> world)")
@@ -215,6 +232,16 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
     chain = kinematics.root_from_ankle(R_seg, lengths)
     p, sp, _strides = position.stride_position(t, v, fixed, chain, sv,
                                                even_ground=opts.even_ground)      # eq. 14-17
+    if nw and not opts.smooth:      # the filter ran nw samples behind: predict up to now
+        from host.reference.ahead import predict_ahead
+        if use_es:
+            v, p = predict_ahead(nw, t, a, v, p, e_state=log.x[:, 3:7],
+                                 coupling=error_state.coupling(R_pelvis_sensor, f_world),
+                                 hold=hold)
+        else:
+            v, p = predict_ahead(nw, t, a, v, p, b=log.b, hold=hold)
+        base = np.maximum(np.arange(n) - nw, 0)
+        sv, sp = sv[base], sp[base]
     if opts.sensor_delay_s:
         # the sensors' anti-alias filters delay every signal by about sensor_delay_s: predict
         # the present from the (delayed) estimate, v + a d and p + v d (causal)

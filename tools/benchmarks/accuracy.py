@@ -22,6 +22,8 @@ Variant suffixes show each option's effect on the same recordings:
   _noerrorstate defaults with the per-axis acceleration-error state instead of the 7-state
                filter (--no-error-state; the default runs host/reference/error_state.py after a
                standing start)
+  _fixwindow   defaults + windowed kinematic fixes (fix_window_n 3: eq. 5 from Hann-averaged
+               rates, the filter 3 samples behind, predicted forward; float reference only)
   _trueframes  defaults on the simulator's TRUE segment frames and TRUE contact (the recording's
                real gyro/accelerometer signals): what velocity/position (REF-B) reach when
                orientation, calibration and contact (REF-A) are perfect.
@@ -45,7 +47,10 @@ VARIANTS = {
     "smooth": {"smooth": True},
     "pelvisbias": {"bias_frame": "pelvis", "error_state": False},
     "noerrorstate": {"error_state": False},
+    "fixwindow": {"fix_window_n": 3},
 }
+# the jog again over seeds 1-9 (default and fixwindow only): three seeds scatter by +-0.03 m/s
+JOG_SEEDS_WIDE = tuple(range(1, 10))
 _CACHE = {}
 
 
@@ -127,6 +132,30 @@ def _figure(kind, variant, fn):
     return measure
 
 
+def _jog_wide(quick):
+    """{variant: [evaluate figures per seed 1-9]} of the jog (None with --quick)."""
+    if quick:
+        return None
+    if "jog_wide" not in _CACHE:
+        from host import evaluate
+        from host.reference import pipeline
+        out = {"default": [], "fixwindow": []}
+        for seed in JOG_SEEDS_WIDE:
+            _motion, rec, truth, _setup = simulate("jog", seed)
+            for name in out:
+                cols = pipeline.run(rec, pipeline.PipelineOptions(**VARIANTS[name]))
+                out[name].append(evaluate.evaluate(cols, truth)[0])
+        _CACHE["jog_wide"] = out
+    return _CACHE["jog_wide"]
+
+
+def _jog_wide_figure(variant, fn):
+    def measure(quick):
+        res = _jog_wide(quick)
+        return None if res is None else _mean([fn(r) for r in res[variant]])
+    return measure
+
+
 def float_x_realtime(quick):
     runs = [run["default"] for kind in results(quick).values() for run in kind]
     return round(sum(r[2] for r in runs) / sum(r[1] for r in runs), 1)
@@ -155,3 +184,10 @@ for _v in list(VARIANTS) + ["trueframes"]:
     MEASURES.append(("jump_pos_rms_m%s" % _s, _figure("jump", _v, lambda r: max(
         r["pos_rms_along_m"], r["pos_rms_lateral_m"], r["pos_rms_vertical_m"]))))
     REFERENCE["jump_pos_rms_m%s" % _s] = "paper 3.8 / 5.7 / 3.2 cm over 3.6 m"
+for _v in ("default", "fixwindow"):
+    _s = "" if _v == "default" else "_" + _v
+    MEASURES.append(("vel_rms_mps_jog_9seeds%s" % _s, _jog_wide_figure(_v, _vel_worst)))
+    REFERENCE["vel_rms_mps_jog_9seeds%s" % _s] = "must < 0.10, aim <= 0.05 (seeds 1-9)"
+    MEASURES.append(("jog_distance_err_pct_9seeds%s" % _s, _jog_wide_figure(
+        _v, lambda r: abs(r["distance_error_pct"]))))
+    REFERENCE["jog_distance_err_pct_9seeds%s" % _s] = "must < 3, aim <= 1 (seeds 1-9)"
