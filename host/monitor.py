@@ -160,10 +160,17 @@ class Monitor:
             self.start_calibration()
 
     def start_calibration(self):
+        """A new guided calibration on the first channel (`c`); one that is still running is
+        kept (the board would refuse a second still window as busy)."""
         from host.monitor_calib import CalibrationFlow
+        if self.calib is not None:
+            if not self.calib.finished:
+                return self.calib
+            self.calib.detach()
         self.calib = CalibrationFlow(self.ch[0])
         if self.view is not None and hasattr(self.view, "calib"):
             self.view.calib = self.calib
+        return self.calib
 
     def open_view(self, interactive):
         from host.monitor_view import make_view

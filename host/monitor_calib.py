@@ -71,6 +71,11 @@ class CalibrationFlow:
                 if f.name == "nack":
                     self._fail("%s refused: %s" % (name, NACK.name_of(f.get("reason"))))
 
+    def detach(self):
+        """Stop listening to the channel (a finished flow replaced by a new one)."""
+        if self._on_frame in self.ch.listeners:
+            self.ch.listeners.remove(self._on_frame)
+
     def _send(self, op, *args):
         seq = self.ch.send(op, *args)
         if seq is None:

@@ -65,3 +65,23 @@ def test_a_wearer_walking_through_the_still_window_is_asked_again_then_told(tmp_
     assert any("(moved: again, 2 of %d)" % STAND_TRIES in m for m in shown)
     # nothing was written: the mounts of the config the board booted with, no calibration on
     assert dev.cfg.values["mount"] == [[0, 0, 0]] * 3 and not dev.calibrating
+
+
+def test_pressing_c_again_keeps_the_running_flow_and_replaces_a_finished_one(tmp_path):
+    dev, rig, clock, link, _ = make_device(tmp_path, stand_s=STAND_S, walk_s=WALK_S, raw=False)
+    rec, _ = walk(STAND_S, WALK_S)
+    side = {k: rec.meta[k] for k in session.SIDECAR_KEYS if k in rec.meta}
+    ch = monitor.Channel("A", "virtual", sidecar=side)
+    ch.link = BoardLink(link)
+    mon = monitor.Monitor([ch], headless=True, calibrate=True)
+    first = mon.calib
+    for _ in range(20):
+        run_for(dev, clock, 0.02)
+        ch.poll()
+        first.step()
+    assert first.stage == "stand"
+    assert mon.start_calibration() is first and ch.listeners.count(first._on_frame) == 1
+    first._fail("test")                      # a finished flow is replaced, and stops listening
+    second = mon.start_calibration()
+    assert second is not first and first._on_frame not in ch.listeners
+    assert second._on_frame in ch.listeners
