@@ -13,8 +13,15 @@ Steps and the commands of shared.protocol (schema.OP_TABLE) each one sends:
           with the session's body/mount sidecar): host.reference orientation (gyro biases),
           calibration (mount corrections in degrees, loose-strap / upside-down warnings) and
           contact (FSR thresholds learnt)
-  write   set_mount(sensor, roll, pitch, yaw mrad) per IMU, set_body(mm), config_save; every
-          command must be acked, a nack fails the flow with its reason. The FSR thresholds are
+  write   the board's filter: config_set of every filter setting (keys 100.., the float
+          reference's defaults at the board's rate, host.engines.params.settings_values) and
+          every calibration value (keys 200.., host.engines.params.calibration_values of the
+          calibration recording: mounts, lengths, gravity, heading offsets, hard iron), at most
+          WRITE_WINDOW outstanding; then set_mount(sensor, roll, pitch, yaw mrad) per IMU and
+          set_body(mm) (kept in the config for people and tools; the filter runs on the values
+          above), config_save. Every command must be acked, a nack fails the flow with its
+          reason. (Until session 8 only set_mount / set_body were sent: the board's filter never
+          saw the calibration, and a board without filter values kept running none.) The FSR thresholds are
           shown, not written: the board's contact detector learns each sensor's range itself
           (its on/off levels are fractions of that range), and the firmware has no threshold
           keys (config keys 20..28 are the mounts: writing thresholds there overwrote them)
@@ -25,6 +32,7 @@ import time
 import numpy as np
 
 from shared.protocol import EVENT, NACK, OP
+from shared.protocol.schema import CONFIG_KEY_CALIBRATION0, CONFIG_KEY_SETTINGS0
 
 STILL_S = 3
 WALK_STEPS = 10
@@ -33,6 +41,7 @@ ACK_TIMEOUT_S = 3.0
 STAND_TRIES = 3          # a wearer who moves during the still window is asked again, this often
 EVENT_TIMEOUT_S = 3.0    # the board's calibration_done may come this long after the countdown
 WALK_TIMEOUT_S = 120.0   # device seconds to take the steps before the flow gives up
+WRITE_WINDOW = 8         # commands outstanding while writing (the firmware's small receive buffer)
 SEGMENTS = ("pelvis", "thigh", "shank")
 
 
@@ -52,6 +61,9 @@ class CalibrationFlow:
         self._t0 = None
         self._steps0 = 0
         self._tries = 0
+        self._queue = []             # (op, args) still to send while writing
+        self._n_write = 0
+        self.board_values = None     # {"settings": [...], "calibration": [...]} written
         self._board = {}             # the board's calibration events: phase -> "done" / "failed"
         channel.listeners.append(self._on_frame)
 
@@ -140,9 +152,14 @@ class CalibrationFlow:
                 return self._fail("calibration failed: %s" % e)
             self._write()
             self.stage = "write"
-        if self.stage == "write" and not self._pending:
-            self.stage, self.finished = "done", True
-            self.message = "written to the board"
+        if self.stage == "write":
+            while self._queue and len(self._pending) < WRITE_WINDOW and not self.finished:
+                self._send(*self._queue.pop(0))
+            done = self._n_write - len(self._queue) - len(self._pending)
+            self.message = "writing the filter to the board  %d / %d" % (done, self._n_write)
+            if not self._queue and not self._pending and not self.finished:
+                self.stage, self.finished = "done", True
+                self.message = "written to the board"
 
     def _compute(self):
         from host.reference import calibration, contact, orientation
@@ -167,19 +184,27 @@ class CalibrationFlow:
                         "shank_length_m": cal.lengths["shank_length_m"],
                         "pelvis_to_hip_m": np.asarray(cal.lengths["pelvis_to_hip_m"]).tolist()}}
         self.warnings = list(cal.warnings)
+        from host.engines import params
+        self.board_values = {"settings": params.settings_values(float(rec.rate_hz)),
+                             "calibration": params.calibration_values(rec)}
 
     def _write(self):
         from scipy.spatial.transform import Rotation
         r = self.result
+        bv = self.board_values
+        q = [("config_set", CONFIG_KEY_SETTINGS0 + i, int(x)) for i, x in enumerate(bv["settings"])]
+        q += [("config_set", CONFIG_KEY_CALIBRATION0 + i, int(x))
+              for i, x in enumerate(bv["calibration"])]
         for k, s in enumerate(SEGMENTS):
             rpy = Rotation.from_matrix(np.asarray(r["mount"][s])).as_euler("xyz")
             mrad = [int(np.clip(round(a * 1000), -3142, 3142)) for a in rpy]
-            self._send("set_mount", k, *mrad)
+            q.append(("set_mount", k, *mrad))
         L = r["lengths"]
         hip = int(np.clip(round(1000 * abs(L["pelvis_to_hip_m"][1])), 0, 400))
-        self._send("set_body", int(round(1000 * L["thigh_length_m"])), int(round(1000 * L["shank_length_m"])),
-                   ANKLE_HEIGHT_MM, hip)
-        self._send("config_save")
+        q.append(("set_body", int(round(1000 * L["thigh_length_m"])),
+                  int(round(1000 * L["shank_length_m"])), ANKLE_HEIGHT_MM, hip))
+        q.append(("config_save",))
+        self._queue, self._n_write = q, len(q)
 
     def text(self):
         lines = ["calibration: %s" % self.stage, self.message]
@@ -197,5 +222,5 @@ class CalibrationFlow:
         return "\n".join(lines)
 
 
-_OPS_USED = (OP.raw_on, OP.calibrate_static, OP.calibrate_walk, OP.set_mount, OP.set_body,
-             OP.config_save)   # all in schema.OP_TABLE (import fails loudly if one is renamed)
+_OPS_USED = (OP.raw_on, OP.calibrate_static, OP.calibrate_walk, OP.config_set, OP.set_mount,
+             OP.set_body, OP.config_save)   # all in schema.OP_TABLE (import fails loudly if one is renamed)

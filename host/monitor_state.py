@@ -48,6 +48,7 @@ class Wearer:
         self.speed_sum = 0.0            # integral of speed dt (for the mean speed)
         self._last_p = None
         self.steps = 0
+        self._steps_at_backlog = 0
         self._steps_raw = None
         self.step_times = collections.deque(maxlen=64)
         self.step_dist = collections.deque(maxlen=64)
@@ -98,6 +99,8 @@ class Wearer:
             if not self.board_filter and self.host_filter is not None:
                 self._host_step(t, f)
             elif not self.board_filter:
+                if not self._backlog:
+                    self._steps_at_backlog = self.steps
                 self._backlog.append((t, f))
         elif f.name == "status":
             self.status = f.physical()
@@ -134,6 +137,11 @@ class Wearer:
         while self.t and self.t[-1] > t0:        # the zero states since the shed sample
             for d in (self.t, self.speed, self.sigma, self.vz, self.track):
                 d.pop()
+        while self.step_times and self.step_times[-1] > t0:    # and the heel-FSR steps they
+            self.step_times.pop()                              # carried: the filter counts
+            self.step_dist.pop()                               # its own from t0 on
+        self.steps = self._steps_at_backlog
+        self._steps_raw = None
         self.t_now = self.t[-1] if self.t else None
         self._last_p = self.track[-1] if self.track else None
         if self.t_now is None:

@@ -11,14 +11,19 @@ from host import monitor, session
 from host.monitor_calib import STAND_TRIES, CalibrationFlow
 from tests.firmware_common import make_device, run_for, walk
 from tests.test_host_monitor_fetch import BoardLink
+from tools.virtual_device import device_config
 
 STAND_S, WALK_S = 4.5, 8.0
 
 
 def _calibrate(tmp_path, start_s, walk_s=WALK_S):
-    """(device, flow, messages shown) of a flow started start_s into the stand-then-walk."""
-    dev, rig, clock, link, _ = make_device(tmp_path, stand_s=STAND_S, walk_s=walk_s, raw=False)
+    """(device, flow, messages shown) of a flow started start_s into the stand-then-walk, on a
+    board that holds no filter values yet (as deployed)."""
     rec, _ = walk(STAND_S, walk_s)
+    bare = json.dumps(device_config(rec, raw=False, with_filter=False))
+    dev, rig, clock, link, _ = make_device(tmp_path, stand_s=STAND_S, walk_s=walk_s, raw=False,
+                                           config=bare)
+    assert not dev.cfg.aslac_ready() and dev.estimator.filter is None
     side = {k: rec.meta[k] for k in session.SIDECAR_KEYS if k in rec.meta}
     ch = monitor.Channel("A", "virtual", sidecar=side)
     ch.link = BoardLink(link)
@@ -54,6 +59,12 @@ def test_the_flow_calibrates_the_firmware_and_the_board_keeps_what_it_wrote(tmp_
     with open(str(tmp_path / "config.json")) as f:
         saved = json.load(f)
     assert saved["mount"] == want and saved["body"] == body
+    # the filter's values: written, saved, and the board runs its filter on them
+    bv = flow.board_values
+    assert dev.cfg.values["aslac_settings"] == bv["settings"] == saved["aslac_settings"]
+    assert dev.cfg.values["aslac_calibration"] == bv["calibration"] == saved["aslac_calibration"]
+    assert dev.cfg.aslac_ready() and dev.estimator.error == ""
+    assert dev.estimator.filter is not None or dev.estimator.shed
     # the simulated mounts are off by a few degrees: the fit corrects by that much, not more
     assert all(0.0 < r["mount_correction_deg"][s] < 15.0 for s in ("pelvis", "thigh", "shank"))
 

@@ -65,6 +65,25 @@ def test_without_a_filter_config_the_monitor_says_there_is_no_estimate(tmp_path)
     assert np.all(tr[tr[:, 0] > tr[0, 0] + 4.0, 1] == 0.0)     # the board's zero states
 
 
+def test_a_shed_board_counts_heel_steps_and_a_late_host_filter_does_not_count_them_again(
+        tmp_path):
+    dev, link, cfg = _run(tmp_path, slow=True)
+    frames = frames_of(link)
+    w = Wearer("A")                      # no filter values yet: the board's zero states
+    w.link_state = "up"
+    half = len(frames) * 4 // 5
+    for f in frames[:half]:
+        w.update(f)
+    # the zero states carry the heel FSR's steps (firmware/runtime/heel_steps.py): the walk of
+    # the last seconds is counted without any filter (four seconds at 1.3 m/s: ~3 right steps)
+    assert w.steps >= 2 and w.speed[-1] == 0.0
+    w.attach_host_filter(HostFilter.from_config(cfg))
+    for f in frames[half:]:
+        w.update(f)
+    w2, _ = _wearer(link, HostFilter.from_config(cfg))     # the host filter from the start
+    assert w.steps == w2.steps and w.distance_m == pytest.approx(w2.distance_m, abs=0.01)
+
+
 def test_a_board_with_its_filter_is_not_second_guessed(tmp_path, fast):
     dev, link, cfg = _run(tmp_path, slow=False)
     hf = HostFilter.from_config(cfg)

@@ -73,6 +73,8 @@ def test_the_monitor_reads_the_filter_from_the_board_and_shows_the_same_estimate
     assert list(w.t)[:n] == list(w2.t) and list(w.speed)[:n] == list(w2.speed)
     assert list(w.track)[:n] == list(w2.track)
     assert w.distance_m == pytest.approx(w2.distance_m, abs=0.01) and w2.distance_m > 3.0
+    # the heel-FSR steps the zero states carried are the filter's to count: not twice
+    assert w.steps == w2.steps > 0
     assert w.host_filter.skipped_us == w2.host_filter.skipped_us > 0
 
 

@@ -7,7 +7,9 @@
 The filter encodes its own `state` packets (shared.aslac.step.Aslac.frame); it is given the
 device's Encoder so every frame the device sends shares one sequence counter. Without a
 filter (no settings/calibration yet, or shared.aslac missing on this build) a zero `state` is
-sent at the state rate with QUALITY initialising, so the host always sees the link alive.
+sent at the state rate with QUALITY initialising, so the host always sees the link alive; its
+step count is the heel FSR's (runtime/heel_steps.py), so the guided calibration's walk ends
+and the host sees the steps on a board that runs no filter.
 
 Load guard: given the clock, the first GUARD_STEPS filter steps after each start are timed
 (ticks_us) into a running mean (1/16 per step: one 30 ms pause moves it by under 2 ms). The
@@ -22,9 +24,11 @@ untimed from then on, the budget in `budget_us`); the device then streams raw sa
 sample on (firmware/runtime/loop.py) for the host to estimate from, and the state packets carry
 QUALITY initialising as without a filter, until the next `start`.
 """
+from firmware.runtime.heel_steps import HeelSteps
 from shared.compat import const
 
 _INITIALISING = const(0x80)
+_HEEL_AT = const(27)               # the heel FSR in the raw packet's values (after 27 IMU counts)
 SHED_FRACTION_Q8 = const(192)      # 3/4 of the period for the filter; the rest is I/O and framing
 GUARD_MIN_STEPS = const(32)
 GUARD_STEPS = const(256)           # timed after each start; the step's cost does not change later
@@ -58,6 +62,7 @@ class Estimator:
         self.shed = False
         self.step_us = 0              # running mean of the timed filter steps, us
         self.budget_us = 0
+        self.heel = HeelSteps()       # the step count while no filter runs
         self.reset()
 
     def reset(self):
@@ -65,6 +70,7 @@ class Estimator:
         self.every = max(1, cfg.sample_hz // cfg.state_hz)
         self._n = 0
         self.filter = None
+        self.heel.reset(0)
         self.shed = False
         self.step_us = 0
         self.budget_us = (1000000 // max(1, cfg.sample_hz)) * SHED_FRACTION_Q8 >> 8
@@ -102,7 +108,7 @@ class Estimator:
 
     @property
     def steps(self):
-        return self.filter.steps if self.filter is not None else 0
+        return self.filter.steps if self.filter is not None else self.heel.steps
 
     def step(self, raw, t_us):
         a = self.filter
@@ -123,12 +129,14 @@ class Estimator:
                 if a.n % a.s.state_every == 0:
                     return a.frame
                 return None
+        self.heel.update(raw[_HEEL_AT])
         if self._n % self.every == 0:
-            return self.enc.state(t_us, 0, 0, 0, 0, 0, 0, 255, 0, _INITIALISING, 0)
+            return self.enc.state(t_us, 0, 0, 0, 0, 0, 0, 255, 0, _INITIALISING, self.heel.steps)
         return None
 
     def _shed(self):
         self.shed = True
+        self.heel.reset(self.filter.steps)      # the count carries on
         self.filter = None
         self.error = "on-board filter off: a step takes %d us, %d us allowed at %d Hz" % (
             self.step_us, self.budget_us, self.cfg.sample_hz)
