@@ -83,15 +83,23 @@ class Channel:
         self._fetch_filter()
         return len(data)
 
+    def refetch(self):
+        """New filter values were written to the device (guided calibration): a host filter
+        built from the ones read before is dropped, and they are read again when needed."""
+        w = self.wearer
+        if self.fetch is not None:
+            if w.host_filter is not None and w.host_filter is self.fetch.attached:
+                w.host_filter = None
+            if self.fetch.on_frame in self.listeners:
+                self.listeners.remove(self.fetch.on_frame)
+            self.fetch = None
+        w.filter_note = ""
+
     def _fetch_filter(self):
         """The board runs no filter and none was given: read its settings from the device."""
         w = self.wearer
         if self.fetch is not None and w.restarts != self._fetch_restarts:
-            # the device rebooted (a new config may have been deployed): read it again
-            if w.host_filter is not None and w.host_filter is self.fetch.attached:
-                w.host_filter = None
-            self.listeners.remove(self.fetch.on_frame)
-            self.fetch = None
+            self.refetch()      # the device rebooted (a new config may have been deployed)
         if self.fetch is None:
             if not w.needs_host_filter or w.link_state != "up":
                 return

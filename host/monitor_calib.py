@@ -21,10 +21,13 @@ Steps and the commands of shared.protocol (schema.OP_TABLE) each one sends:
           set_body(mm) (kept in the config for people and tools; the filter runs on the values
           above), config_save. Every command must be acked, a nack fails the flow with its
           reason. (Until session 8 only set_mount / set_body were sent: the board's filter never
-          saw the calibration, and a board without filter values kept running none.) The FSR thresholds are
-          shown, not written: the board's contact detector learns each sensor's range itself
-          (its on/off levels are fractions of that range), and the firmware has no threshold
-          keys (config keys 20..28 are the mounts: writing thresholds there overwrote them)
+          saw the calibration, and a board without filter values kept running none.)
+  starting `start`: the board's filter begins on the new values with its static start (the
+          wearer is asked to stand still); the monitor reads the values again if it estimates
+          for a board that runs none (Channel.refetch).
+The FSR thresholds are shown, not written: the board's contact detector learns each sensor's
+range itself (its on/off levels are fractions of that range), and the firmware has no threshold
+keys (config keys 20..28 are the mounts: writing thresholds there overwrote them).
 The stand-in device (host.demo_source) acks these; the firmware stores them in config.json.
 """
 import time
@@ -158,8 +161,13 @@ class CalibrationFlow:
             done = self._n_write - len(self._queue) - len(self._pending)
             self.message = "writing the filter to the board  %d / %d" % (done, self._n_write)
             if not self._queue and not self._pending and not self.finished:
-                self.stage, self.finished = "done", True
-                self.message = "written to the board"
+                self._send("start")
+                self.stage = "starting"
+        if self.stage == "starting" and not self._pending and not self.finished:
+            if hasattr(self.ch, "refetch"):
+                self.ch.refetch()
+            self.stage, self.finished = "done", True
+            self.message = "written to the board: STAND STILL 3 s, the filter starts"
 
     def _compute(self):
         from host.reference import calibration, contact, orientation
@@ -223,4 +231,4 @@ class CalibrationFlow:
 
 
 _OPS_USED = (OP.raw_on, OP.calibrate_static, OP.calibrate_walk, OP.config_set, OP.set_mount,
-             OP.set_body, OP.config_save)   # all in schema.OP_TABLE (import fails loudly if one is renamed)
+             OP.set_body, OP.config_save, OP.start)   # all in schema.OP_TABLE (import fails loudly if one is renamed)

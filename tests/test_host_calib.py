@@ -59,7 +59,7 @@ def test_flow_shows_countdown_progress_result_and_writes_config(demo_session):
     n_set = len(bv["settings"]) + len(bv["calibration"])
     assert ops[ops.index("raw_on"):] == (["raw_on", "calibrate_static", "calibrate_walk"]
                                          + ["config_set"] * n_set
-                                         + ["set_mount"] * 3 + ["set_body", "config_save"])
+                                         + ["set_mount"] * 3 + ["set_body", "config_save", "start"])
     keys = [c[2][0] for c in dev.commands if c[0] == "config_set"]
     assert keys == ([100 + i for i in range(len(bv["settings"]))]
                     + [200 + i for i in range(len(bv["calibration"]))])

@@ -65,6 +65,7 @@ def test_the_flow_calibrates_the_firmware_and_the_board_keeps_what_it_wrote(tmp_
     assert dev.cfg.values["aslac_calibration"] == bv["calibration"] == saved["aslac_calibration"]
     assert dev.cfg.aslac_ready() and dev.estimator.error == ""
     assert dev.estimator.filter is not None or dev.estimator.shed
+    assert flow.message.startswith("written to the board: STAND STILL")
     # the simulated mounts are off by a few degrees: the fit corrects by that much, not more
     assert all(0.0 < r["mount_correction_deg"][s] < 15.0 for s in ("pelvis", "thigh", "shank"))
 
@@ -96,3 +97,39 @@ def test_pressing_c_again_keeps_the_running_flow_and_replaces_a_finished_one(tmp
     second = mon.start_calibration()
     assert second is not first and first._on_frame not in ch.listeners
     assert second._on_frame in ch.listeners
+
+
+def test_after_calibrating_a_slow_board_the_monitor_estimates_with_the_values_written(tmp_path):
+    """A board too slow for its filter (the load guard sheds it): the monitor reads the values
+    the flow just wrote back from the board and runs the filter itself."""
+    from tests.test_firmware_load_guard import _slow
+    rec, _ = walk(STAND_S, WALK_S)
+    bare = json.dumps(device_config(rec, raw=False, with_filter=False))
+    dev, rig, clock, link, _ = make_device(tmp_path, stand_s=STAND_S, walk_s=WALK_S, raw=False,
+                                           config=bare)
+    est = dev.estimator
+    reset = est.reset
+
+    def slow_reset():                 # every filter the board builds is too slow (37 ms a step)
+        reset()
+        if est.filter is not None:
+            _slow(dev, clock)
+    est.reset = slow_reset
+    side = {k: rec.meta[k] for k in session.SIDECAR_KEYS if k in rec.meta}
+    ch = monitor.Channel("A", "virtual", sidecar=side)
+    ch.link = BoardLink(link)
+    flow = CalibrationFlow(ch)
+    t_end = clock.c.now_us + int((STAND_S + WALK_S) * 1e6)
+    while clock.c.now_us < t_end and not flow.finished:
+        run_for(dev, clock, 0.02)
+        ch.poll()
+        flow.step()
+    assert flow.stage == "done", flow.message
+    for _ in range(100):                             # two more seconds: the board sheds, the
+        run_for(dev, clock, 0.02)                    # monitor reads the values back
+        ch.poll()
+    assert dev.estimator.shed                        # the board's filter ran, and was too slow
+    w = ch.wearer
+    assert w.host_filter is not None and w.host_filter is ch.fetch.attached
+    assert w.host_filter.cv == flow.board_values["calibration"]
+    assert "host estimate" in w.health_text()
