@@ -164,21 +164,23 @@ class CalibrationFlow:
                 self._send("start")
                 self.stage = "starting"
         if self.stage == "starting" and not self._pending and not self.finished:
-            if hasattr(self.ch, "refetch"):
-                self.ch.refetch()
+            self.ch.refetch()
             self.stage, self.finished = "done", True
             self.message = "written to the board: STAND STILL 3 s, the filter starts"
 
     def _compute(self):
-        from host.reference import calibration, contact, orientation
+        from host.engines import params
+        from host.reference import calibration, contact
         from host.session import recording_from_frames
         if not self.sidecar:
             raise ValueError("no body dimensions and mounts (monitor --sidecar JSON)")
         side = dict(self.sidecar, static_s=float(self.still_s))
         rec = recording_from_frames(self.frames, side, name="calibration")
         static = rec.static_mask
-        orient = {s: orientation.estimate_orientation(rec.imu[s]["acc"], rec.imu[s]["gyr"], rec.imu[s]["mag"],
-                                                      rec.rate_hz, static_mask=static, t=rec.t) for s in SEGMENTS}
+        # the orientation and calibration the board's filter values are made from (as the
+        # float pipeline runs them): what is shown and written as mounts is what it runs on
+        hard = {s: params.hard_iron_fit_ut(rec, s) for s in SEGMENTS}
+        orient = params.float_orientation(rec, hard)
         cal = calibration.calibrate(rec, orient)
         con = contact.detect_contact(rec.fsr, rec.rate_hz, static_mask=static, t=rec.t,
                                      gyr_shank=rec.imu["shank"]["gyr"])
@@ -192,9 +194,8 @@ class CalibrationFlow:
                         "shank_length_m": cal.lengths["shank_length_m"],
                         "pelvis_to_hip_m": np.asarray(cal.lengths["pelvis_to_hip_m"]).tolist()}}
         self.warnings = list(cal.warnings)
-        from host.engines import params
         self.board_values = {"settings": params.settings_values(float(rec.rate_hz)),
-                             "calibration": params.calibration_values(rec)}
+                             "calibration": params.calibration_values(rec, orient, cal)}
 
     def _write(self):
         from scipy.spatial.transform import Rotation
