@@ -3,7 +3,7 @@
     python -m host.process REC.csv --out OUT.csv --engine float [--smooth] [--paper]
                            [--bias-mode state|window|none] [--[no-]chain-heading]
                            [--sensor-delay-ms MS] [--bias-frame world|pelvis]
-                           [--[no-]error-state]
+                           [--[no-]error-state] [--fix-window N]
 
 Reads an aslac-recording/1 (REC.csv with its REC.json sidecar beside it) and writes one row per
 input sample: t, vx, vy, vz, px, py, pz (root point, world frame, z up, m/s and m), contact,
@@ -22,21 +22,24 @@ class EngineUnavailable(RuntimeError):
     pass
 
 
-def _float_engine(rec, args, progress):
+def options_kwargs(args):
+    """PipelineOptions keyword arguments from this command's options (--paper: pipeline.PAPER,
+    then --bias-mode, --[no-]chain-heading, --smooth, ...); the float engine and the board
+    engines (host/engines/fixed.py) build their options from this one place."""
     from host.reference import pipeline
     kw = dict(pipeline.PAPER) if getattr(args, "paper", False) else {}
-    if args.bias_mode is not None:
-        kw["bias_mode"] = args.bias_mode
-    if args.chain_heading is not None:
-        kw["chain_heading"] = args.chain_heading
-    kw["smooth"] = args.smooth
-    kw["sensor_delay_s"] = getattr(args, "sensor_delay_ms", 0.0) * 1e-3
-    if getattr(args, "bias_frame", None) is not None:
-        kw["bias_frame"] = args.bias_frame
-    if getattr(args, "error_state", None) is not None:
-        kw["error_state"] = args.error_state
+    for name in ("bias_mode", "chain_heading", "bias_frame", "error_state"):
+        if getattr(args, name, None) is not None:
+            kw[name] = getattr(args, name)
+    kw["smooth"] = bool(getattr(args, "smooth", False))
+    kw["sensor_delay_s"] = (getattr(args, "sensor_delay_ms", 0.0) or 0.0) * 1e-3
     kw["fix_window_n"] = getattr(args, "fix_window", 0) or 0
-    return pipeline.run(rec, pipeline.PipelineOptions(progress=progress, **kw))
+    return kw
+
+
+def _float_engine(rec, args, progress):
+    from host.reference import pipeline
+    return pipeline.run(rec, pipeline.PipelineOptions(progress=progress, **options_kwargs(args)))
 
 
 def _not_yet(name):

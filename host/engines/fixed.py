@@ -27,22 +27,12 @@ def options_from_args(args):
     made from, exactly as the float engine builds them (default: the float defaults; --paper:
     pipeline.PAPER), so `fixed` and `float` run the same method option for option. Raises
     EngineOptionError naming what shared/aslac does not implement."""
+    from host.process import options_kwargs
     from host.reference import pipeline
-    kw = dict(pipeline.PAPER) if getattr(args, "paper", False) else {}
-    if args is not None:
-        if getattr(args, "bias_mode", None) is not None:
-            kw["bias_mode"] = args.bias_mode
-        if getattr(args, "chain_heading", None) is not None:
-            kw["chain_heading"] = args.chain_heading
-        if getattr(args, "smooth", False):
-            raise EngineOptionError("engine fixed/micropython: --smooth is offline-only "
-                                    "(float engine)")
-        kw["sensor_delay_s"] = (getattr(args, "sensor_delay_ms", 0.0) or 0.0) * 1e-3
-        if getattr(args, "bias_frame", None) is not None:
-            kw["bias_frame"] = args.bias_frame
-        if getattr(args, "error_state", None) is not None:
-            kw["error_state"] = args.error_state
-        kw["fix_window_n"] = getattr(args, "fix_window", 0) or 0
+    if getattr(args, "smooth", False):
+        raise EngineOptionError("engine fixed/micropython: --smooth is offline-only "
+                                "(float engine)")
+    kw = options_kwargs(args)
     try:
         return params.pipeline_options(pipeline.PipelineOptions(**kw))
     except ValueError as e:
