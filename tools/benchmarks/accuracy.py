@@ -139,8 +139,9 @@ def _jog_wide(quick):
     if "jog_wide" not in _CACHE:
         from host import evaluate
         from host.reference import pipeline
-        out = {"default": [], "fixwindow": []}
-        for seed in JOG_SEEDS_WIDE:
+        done = _CACHE.get(quick, {}).get("jog", [])    # seeds 1-3 when results() scored them
+        out = {name: [run[name][0] for run in done] for name in ("default", "fixwindow")}
+        for seed in JOG_SEEDS_WIDE[len(done):]:
             _motion, rec, truth, _setup = simulate("jog", seed)
             for name in out:
                 cols = pipeline.run(rec, pipeline.PipelineOptions(**VARIANTS[name]))
