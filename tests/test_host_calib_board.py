@@ -16,17 +16,35 @@ from tools.virtual_device import device_config
 STAND_S, WALK_S = 4.5, 8.0
 
 
-def _calibrate(tmp_path, start_s, walk_s=WALK_S):
-    """(device, flow, messages shown) of a flow started start_s into the stand-then-walk, on a
-    board that holds no filter values yet (as deployed)."""
+def _bare_board(tmp_path, walk_s=WALK_S, slow=False):
+    """(device, clock, channel): a board holding no filter values yet (as deployed) on the
+    stand-then-walk, watched by a monitor channel; slow: every filter the board builds takes
+    37 ms a step (its load guard sheds it)."""
     rec, _ = walk(STAND_S, walk_s)
     bare = json.dumps(device_config(rec, raw=False, with_filter=False))
     dev, rig, clock, link, _ = make_device(tmp_path, stand_s=STAND_S, walk_s=walk_s, raw=False,
                                            config=bare)
     assert not dev.cfg.aslac_ready() and dev.estimator.filter is None
+    if slow:
+        from tests.test_firmware_load_guard import _slow
+        est = dev.estimator
+        reset = est.reset
+
+        def slow_reset():
+            reset()
+            if est.filter is not None:
+                _slow(dev, clock)
+        est.reset = slow_reset
     side = {k: rec.meta[k] for k in session.SIDECAR_KEYS if k in rec.meta}
     ch = monitor.Channel("A", "virtual", sidecar=side)
     ch.link = BoardLink(link)
+    return dev, clock, ch
+
+
+def _calibrate(tmp_path, start_s, walk_s=WALK_S, slow=False):
+    """(device, clock, channel, flow, messages shown) of a flow started start_s into the
+    stand-then-walk on a bare board."""
+    dev, clock, ch = _bare_board(tmp_path, walk_s, slow)
     t0 = clock.c.now_us
     while clock.c.now_us < t0 + int(start_s * 1e6):
         run_for(dev, clock, 0.02)
@@ -39,11 +57,11 @@ def _calibrate(tmp_path, start_s, walk_s=WALK_S):
         flow.step()
         if not shown or shown[-1] != flow.message:
             shown.append(flow.message)
-    return dev, flow, shown
+    return dev, clock, ch, flow, shown
 
 
 def test_the_flow_calibrates_the_firmware_and_the_board_keeps_what_it_wrote(tmp_path):
-    dev, flow, shown = _calibrate(tmp_path, 0.0)
+    dev, _, _, flow, shown = _calibrate(tmp_path, 0.0)
     assert flow.stage == "done", flow.message
     assert shown[1:4] == ["STAND STILL  3", "STAND STILL  2", "STAND STILL  1"]
     walked = [int(m.split()[3]) for m in shown if m.startswith("WALK")]
@@ -71,7 +89,7 @@ def test_the_flow_calibrates_the_firmware_and_the_board_keeps_what_it_wrote(tmp_
 
 
 def test_a_wearer_walking_through_the_still_window_is_asked_again_then_told(tmp_path):
-    dev, flow, shown = _calibrate(tmp_path, STAND_S + 0.3, walk_s=11.0)     # already walking
+    dev, _, _, flow, shown = _calibrate(tmp_path, STAND_S + 0.3, walk_s=11.0)   # walking
     assert flow.stage == "failed"
     assert flow.message == "the wearer moved during the still window %d times" % STAND_TRIES
     assert any("(moved: again, 2 of %d)" % STAND_TRIES in m for m in shown)
@@ -80,11 +98,7 @@ def test_a_wearer_walking_through_the_still_window_is_asked_again_then_told(tmp_
 
 
 def test_pressing_c_again_keeps_the_running_flow_and_replaces_a_finished_one(tmp_path):
-    dev, rig, clock, link, _ = make_device(tmp_path, stand_s=STAND_S, walk_s=WALK_S, raw=False)
-    rec, _ = walk(STAND_S, WALK_S)
-    side = {k: rec.meta[k] for k in session.SIDECAR_KEYS if k in rec.meta}
-    ch = monitor.Channel("A", "virtual", sidecar=side)
-    ch.link = BoardLink(link)
+    dev, clock, ch = _bare_board(tmp_path)
     mon = monitor.Monitor([ch], headless=True, calibrate=True)
     first = mon.calib
     for _ in range(20):
@@ -102,28 +116,7 @@ def test_pressing_c_again_keeps_the_running_flow_and_replaces_a_finished_one(tmp
 def test_after_calibrating_a_slow_board_the_monitor_estimates_with_the_values_written(tmp_path):
     """A board too slow for its filter (the load guard sheds it): the monitor reads the values
     the flow just wrote back from the board and runs the filter itself."""
-    from tests.test_firmware_load_guard import _slow
-    rec, _ = walk(STAND_S, WALK_S)
-    bare = json.dumps(device_config(rec, raw=False, with_filter=False))
-    dev, rig, clock, link, _ = make_device(tmp_path, stand_s=STAND_S, walk_s=WALK_S, raw=False,
-                                           config=bare)
-    est = dev.estimator
-    reset = est.reset
-
-    def slow_reset():                 # every filter the board builds is too slow (37 ms a step)
-        reset()
-        if est.filter is not None:
-            _slow(dev, clock)
-    est.reset = slow_reset
-    side = {k: rec.meta[k] for k in session.SIDECAR_KEYS if k in rec.meta}
-    ch = monitor.Channel("A", "virtual", sidecar=side)
-    ch.link = BoardLink(link)
-    flow = CalibrationFlow(ch)
-    t_end = clock.c.now_us + int((STAND_S + WALK_S) * 1e6)
-    while clock.c.now_us < t_end and not flow.finished:
-        run_for(dev, clock, 0.02)
-        ch.poll()
-        flow.step()
+    dev, clock, ch, flow, _ = _calibrate(tmp_path, 0.0, slow=True)
     assert flow.stage == "done", flow.message
     for _ in range(100):                             # two more seconds: the board sheds, the
         run_for(dev, clock, 0.02)                    # monitor reads the values back
