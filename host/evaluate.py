@@ -14,6 +14,10 @@ Truth rows with NaN (unavailable, e.g. before the optical system starts) are lef
 4. Distance error: estimated horizontal path length vs truth, %.
 5. Per-stride speed: strides from the truth's contact onsets; mean horizontal speed of each
    stride, estimate minus truth, RMS and mean in m/s.
+6. Known path (host/evaluate_path.py): when TRUTH.json (format aslac-truth-extra/1, written by
+   the importers) lies beside TRUTH.csv, its known distance, legs and return to the start are
+   scored too (path_* keys) and the speed where the truth stands (still_*); a truth without
+   positions (a real walk on floor marks) is scored by the known path alone.
 Prints a table; --json prints one JSON line with every figure. --figures DIR writes the paper's
 figures (host.figures): fig11_velocity.png (velocity per axis vs truth), fig12_trajectory.png
 (horizontal trajectory), fig14_position.png (position per axis vs time), fig15_naive_velocity.png
@@ -90,9 +94,13 @@ def aligned(est, truth):
     t = truth.t
     finite = np.all(np.isfinite(truth.p), axis=1) & np.all(np.isfinite(truth.v), axis=1)
     keep = (t >= est["t"][0]) & (t <= est["t"][-1]) & finite      # NaN truth = unavailable
+    if finite.sum() < 2:
+        raise ValueError("the truth has no position and velocity (px..vz NaN in %d of %d rows)"
+                         % (int((~finite).sum()), len(t)))
     if keep.sum() < 2:
         raise ValueError("estimate and truth do not overlap in time (estimate %.2f..%.2f s, "
-                         "truth %.2f..%.2f s)" % (est["t"][0], est["t"][-1], t[0], t[-1]))
+                         "truth with position %.2f..%.2f s)"
+                         % (est["t"][0], est["t"][-1], t[finite][0], t[finite][-1]))
     t = t[keep]
     e = resample(est, t)
     p_e = np.stack([e["px"], e["py"], e["pz"]], 1)
@@ -174,16 +182,34 @@ def main(argv=None):
     ap.add_argument("--json", action="store_true", help="print one JSON line with every figure")
     ap.add_argument("--figures", metavar="DIR", help="write figs 11, 12, 14, 15, 16 as PNG")
     args = ap.parse_args(argv)
+    from host.evaluate_path import path_file, read_path, score_path
     from host.recording import RecordingError, read_estimate, read_truth
+    A = None
     try:
         est = read_estimate(args.estimate)
         truth = read_truth(args.truth)
-        r, A = evaluate(est, truth)
+        known = read_path(args.truth)
+        positions = np.sum(np.all(np.isfinite(truth.p), axis=1)
+                           & np.all(np.isfinite(truth.v), axis=1)) >= 2
+        if positions or known is None:
+            try:
+                r, A = evaluate(est, truth)
+            except ValueError as e:
+                if positions:
+                    raise
+                raise ValueError("%s; and no known path beside it (%s)"
+                                 % (e, path_file(args.truth))) from None
+        else:
+            r = {}
+        if known is not None:
+            r.update(score_path(est, truth, known))
     except (RecordingError, ValueError, OSError) as e:
         print("evaluate: error: %s" % e, file=sys.stderr)
         return 2
     print(format_table(r))
-    if args.figures:
+    if args.figures and A is None:
+        print("evaluate: the truth has no positions: no figures drawn", file=sys.stderr)
+    elif args.figures:
         from host import figures
         for path in figures.draw_all(A, args.figures):
             print("figure: %s" % path, file=sys.stderr)
