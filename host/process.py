@@ -80,6 +80,22 @@ def _progress_printer(stream, min_interval_s=0.5):
     return progress
 
 
+def static_warnings(rec):
+    """Lines saying which IMUs moved in the declared static start (quality.static_start_motion):
+    the estimate still runs, but the gyro bias taken there is that motion."""
+    from host.reference.quality import STATIC_TILT_MAX_DEG, static_start_motion
+    static_s = float(rec.meta.get("static_s", 0.0))
+    out = []
+    for seg in sorted(rec.imu):
+        ang = static_start_motion(rec.imu[seg]["acc"], static_s, rec.rate_hz)
+        if ang is not None:
+            out.append("the %s IMU tilted by %.1f deg during the declared static start "
+                       "(static_s %.2f s; a still body moves < %.0f deg): the filters take their "
+                       "gyro bias and starting inclination there, so the estimate will drift; "
+                       "record the static start standing still, or declare a shorter static_s" % (seg, ang, static_s, STATIC_TILT_MAX_DEG))
+    return out
+
+
 def process(rec_path, out_path, engine="float", smooth=False, bias_mode=None,
             chain_heading=None, quiet=False, stream=sys.stderr, paper=False,
             sensor_delay_ms=0.0, bias_frame=None, error_state=None, fix_window=0):
@@ -93,6 +109,8 @@ def process(rec_path, out_path, engine="float", smooth=False, bias_mode=None,
                               bias_frame=bias_frame, error_state=error_state,
                               fix_window=fix_window)
     rec = read_recording(rec_path)
+    for line in static_warnings(rec):
+        print("process: warning: " + line, file=stream)
     progress = None if quiet else _progress_printer(stream)
     n = len(rec.t)
     t0 = time.time()

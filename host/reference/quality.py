@@ -98,3 +98,29 @@ def assess(t, imu, rate_hz):
         bad[seg] = {"acc": sa | fr | ~fin, "gyr": sg | fr | ~fin}
     flags[gaps(t, rate_hz)] |= GAP
     return flags, bad
+
+
+STATIC_TILT_MAX_DEG = 1.0     # a standing body sways the pelvis and legs by a few tenths (neura:
+                              # 0.25-0.54 deg over its 2 s pre-roll; the simulator 0.01-0.04)
+STATIC_END_S = 0.1            # the gravity direction is the mean over this much at each end
+
+
+def static_start_motion(acc, static_s, rate_hz, max_tilt_deg=STATIC_TILT_MAX_DEG):
+    """Degrees the gravity direction turned in the sensor frame between the first and the last
+    STATIC_END_S of the declared static start, if more than max_tilt_deg; else None (also when
+    the static start is too short to tell). The orientation filter takes the gyro bias from the
+    static start as if nothing moved: a body that tilts there (a wearer swaying, stepping off a
+    box) gives a bias that is its motion, and a tilted frame afterwards (the marpino-walk back
+    sensor: 1.5 deg in 0.3 s, a 4 deg/s "bias", its inclination 15 deg off after 8 s;
+    docs/float-reference-changes.md section 16). A rotation about gravity is not seen."""
+    n = int(round(static_s * rate_hz))
+    m = max(1, int(round(STATIC_END_S * rate_hz)))
+    a = np.asarray(acc, dtype=float)[:n]
+    if n < 2 * m or not np.all(np.isfinite(a)):
+        return None
+    a0, a1 = a[:m].mean(axis=0), a[-m:].mean(axis=0)
+    d = float(np.linalg.norm(a0) * np.linalg.norm(a1))
+    if d <= 0.0:
+        return None
+    ang = float(np.degrees(np.arccos(np.clip(np.dot(a0, a1) / d, -1.0, 1.0))))
+    return ang if ang > max_tilt_deg else None
