@@ -80,9 +80,10 @@ def _progress_printer(stream, min_interval_s=0.5):
     return progress
 
 
-def static_warnings(rec):
-    """Lines saying which IMUs moved in the declared static start (quality.static_start_motion):
-    the estimate still runs, but the gyro bias taken there is that motion."""
+def input_warnings(rec):
+    """Lines saying which IMUs moved in the declared static start (quality.static_start_motion:
+    the filters take the gyro bias there) and which are an importer's placeholders; the estimate
+    still runs."""
     from host.reference.quality import STATIC_TILT_MAX_DEG, static_start_motion
     static_s = float(rec.meta.get("static_s", 0.0))
     out = []
@@ -92,7 +93,16 @@ def static_warnings(rec):
             out.append("the %s IMU tilted by %.1f deg during the declared static start "
                        "(static_s %.2f s; a still body moves < %.0f deg): the filters take their "
                        "gyro bias and starting inclination there, so the estimate will drift; "
-                       "record the static start standing still, or declare a shorter static_s" % (seg, ang, static_s, STATIC_TILT_MAX_DEG))
+                       "record the static start standing still, or declare a shorter static_s"
+                       % (seg, ang, static_s, STATIC_TILT_MAX_DEG))
+    partial = rec.meta.get("partial")
+    held = partial.get("placeholder") if isinstance(partial, dict) else None
+    segs = [x for x in held if x in rec.imu] if isinstance(held, list) else []
+    if segs:        # an importer's stand-in for a sensor the dataset lacks (docs/importers.md)
+        out.append("the sidecar marks the %s IMU%s as placeholders (partial.placeholder): not "
+                   "measurements, so the kinematic fixes through %s are meaningless and so is "
+                   "the estimate's velocity" % (" and ".join(segs), "s" if len(segs) > 1 else "",
+                                                "them" if len(segs) > 1 else "it"))
     return out
 
 
@@ -109,7 +119,7 @@ def process(rec_path, out_path, engine="float", smooth=False, bias_mode=None,
                               bias_frame=bias_frame, error_state=error_state,
                               fix_window=fix_window)
     rec = read_recording(rec_path)
-    for line in static_warnings(rec):
+    for line in input_warnings(rec):
         print("process: warning: " + line, file=stream)
     progress = None if quiet else _progress_printer(stream)
     n = len(rec.t)

@@ -1,5 +1,6 @@
-"""A declared static start in which a sensor moved is named on stderr by host.process
-(quality.static_start_motion): the filters take the gyro bias and the first inclination there."""
+"""host.process names doubtful input on stderr and still writes the estimate: a declared static
+start in which a sensor moved (quality.static_start_motion: the filters take the gyro bias and
+the first inclination there), and IMUs an importer marked as placeholders."""
 import io
 
 import numpy as np
@@ -69,3 +70,25 @@ def test_process_names_the_sensor_that_moved(tmp_path):
     lines = [ln for ln in buf.getvalue().splitlines() if "warning" in ln]
     assert len(lines) == 1, buf.getvalue()
     assert "pelvis IMU tilted by 2.9 deg" in lines[0] and "static_s %.2f" % static_s in lines[0]
+
+
+def test_process_names_placeholder_sensors(tmp_path):
+    """ipol-gait has no leg sensors: its importer writes sensors at rest and says so in the
+    sidecar (partial.placeholder); the estimate through them is meaningless, and says so."""
+    Seg = gait_plan.Segment
+    m = sim_motion.simulate([Seg("stand", 3.0), Seg("walk", 2.0, speed_m_s=1.2)], seed=6,
+                            rate_hz=400.0)
+    rec, _ = sim_sensors.make_recording(m, seed=6)
+    for partial, expect in (({"absent": ["fsr_mid"]}, None),
+                            ({"placeholder": ["shank"]}, "the shank IMU as placeholders"),
+                            ({"placeholder": ["thigh", "shank"]},
+                             "the thigh and shank IMUs as placeholders")):
+        rec.meta["partial"] = partial
+        path, _ = write_recording(str(tmp_path / "p"), rec)
+        buf = io.StringIO()
+        process.process(path, str(tmp_path / "p.est.csv"), stream=buf, quiet=True)
+        lines = [ln for ln in buf.getvalue().splitlines() if "warning" in ln]
+        if expect is None:
+            assert not lines, lines
+        else:
+            assert len(lines) == 1 and expect in lines[0], lines
