@@ -182,13 +182,17 @@ def main(argv=None):
     ap.add_argument("--json", action="store_true", help="print one JSON line with every figure")
     ap.add_argument("--figures", metavar="DIR", help="write figs 11, 12, 14, 15, 16 as PNG")
     args = ap.parse_args(argv)
-    from host.evaluate_path import path_file, read_path, score_path
+    from host.evaluate_path import NotAPathFile, path_file, read_path, score_path
     from host.recording import RecordingError, read_estimate, read_truth
     A = None
     try:
         est = read_estimate(args.estimate)
         truth = read_truth(args.truth)
-        known = read_path(args.truth)
+        try:
+            known = read_path(args.truth)
+        except NotAPathFile as e:
+            print("evaluate: note: no known path read: %s" % e, file=sys.stderr)
+            known = None
         positions = np.sum(np.all(np.isfinite(truth.p), axis=1)
                            & np.all(np.isfinite(truth.v), axis=1)) >= 2
         if positions or known is None:

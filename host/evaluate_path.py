@@ -29,6 +29,11 @@ import numpy as np
 FORMAT = "aslac-truth-extra/1"
 
 
+class NotAPathFile(ValueError):
+    """The JSON file beside the truth is not one of ours (not JSON, or another format): it is
+    left alone and the evaluation goes on without a known path."""
+
+
 def path_file(truth_csv):
     """PREFIX.truth.json for PREFIX.truth.csv (any NAME.csv -> NAME.json)."""
     base, ext = os.path.splitext(os.fspath(truth_csv))
@@ -46,8 +51,9 @@ def _number(d, key, path, allow_none=True):
 
 def read_path(truth_csv):
     """The known path beside truth_csv as a checked dict, or None when there is no such file.
-    A file that is not JSON, of another format, or with a malformed key raises ValueError
-    naming the file and the key."""
+    A file that is not JSON or of another format raises NotAPathFile (someone else's file: the
+    caller goes on without it); an aslac-truth-extra/1 file with a malformed key raises
+    ValueError naming the file and the key."""
     path = path_file(truth_csv)
     if not os.path.exists(path):
         return None
@@ -55,10 +61,10 @@ def read_path(truth_csv):
         with open(path) as f:
             d = json.load(f)
     except (OSError, ValueError) as e:
-        raise ValueError("%s: not a readable JSON file (%s)" % (path, e)) from None
+        raise NotAPathFile("%s: not a readable JSON file (%s)" % (path, e)) from None
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         got = d.get("format") if isinstance(d, dict) else type(d).__name__
-        raise ValueError("%s: 'format' must be %r, got %r" % (path, FORMAT, got))
+        raise NotAPathFile("%s: 'format' is %r, not %r" % (path, got, FORMAT))
     out = {"known_distance_m": _number(d, "known_distance_m", path),
            "walk_onset_s": _number(d, "walk_onset_s", path),
            "start_equals_end": d.get("start_equals_end", False), "walk_s": None, "legs": []}

@@ -134,7 +134,6 @@ def test_walk_window_defaults_to_walk_onset_then_the_estimate(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("change, named", [
-    ({"format": "something-else/2"}, "'format'"),
     ({"walk_s": [12.0, 3.0]}, "'walk_s'"),
     ({"known_distance_m": -5}, "'known_distance_m'"),
     ({"known_distance_m": "20 m"}, "'known_distance_m'"),
@@ -151,16 +150,28 @@ def test_a_malformed_path_file_is_refused_by_name(tmp_path, capsys, change, name
     assert "T.truth.json" in err and named in err
 
 
-def test_not_json_and_no_path_at_all_say_what_is_missing(tmp_path, capsys):
+def test_no_path_at_all_says_what_is_missing(tmp_path, capsys):
     t, p, legs, walk = _out_and_back()
     out, tr = _write(tmp_path, t, _est(t, p), t < 1.0, None)
     rc, r, err = _run(capsys, out, tr)
     assert rc == 2
     assert "no position" in err and "T.truth.json" in err
-    (tmp_path / "T.truth.json").write_text("{not json")
-    rc, r, err = _run(capsys, out, tr)
-    assert rc == 2 and "T.truth.json" in err and "JSON" in err
     assert read_path(tmp_path / "none.truth.csv") is None
+
+
+@pytest.mark.parametrize("text", ["{not json", json.dumps({"format": "aslac-recording/1"}),
+                                  json.dumps([1, 2])])
+def test_someone_elses_json_beside_the_truth_is_left_alone(tmp_path, capsys, text):
+    """A truth named T.csv may have a T.json of another kind beside it: the full score is the
+    same as without it, with a note saying no known path was read."""
+    t, p, legs, walk = _out_and_back()
+    out, tr = _write(tmp_path, t, _est(t, p, scale=1.02), t < 1.0, None, positions=p)
+    rc, plain, err = _run(capsys, out, tr)
+    assert rc == 0, err
+    (tmp_path / "T.truth.json").write_text(text)
+    rc, r, err = _run(capsys, out, tr)
+    assert rc == 0, err
+    assert r == plain and "no known path read" in err and "T.truth.json" in err
 
 
 def test_marpino_known_path_is_scored_from_the_importers_files(datasets_dir, tmp_path, capsys):
