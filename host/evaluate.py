@@ -17,7 +17,8 @@ Truth rows with NaN (unavailable, e.g. before the optical system starts) are lef
 6. Known path (host/evaluate_path.py): when TRUTH.json (format aslac-truth-extra/1, written by
    the importers) lies beside TRUTH.csv, its known distance, legs and return to the start are
    scored too (path_* keys) and the speed where the truth stands (still_*); a truth without
-   positions (a real walk on floor marks) is scored by the known path alone.
+   positions (a real walk on floor marks) is scored by the known path alone. --figures then also
+   writes path_known.png (the trajectory in its own frame and the distance walked).
 Prints a table; --json prints one JSON line with every figure. --figures DIR writes the paper's
 figures (host.figures): fig11_velocity.png (velocity per axis vs truth), fig12_trajectory.png
 (horizontal trajectory), fig14_position.png (position per axis vs time), fig15_naive_velocity.png
@@ -211,11 +212,12 @@ def main(argv=None):
         print("evaluate: error: %s" % e, file=sys.stderr)
         return 2
     print(format_table(r))
-    if args.figures and A is None:
-        print("evaluate: the truth has no positions: no figures drawn", file=sys.stderr)
-    elif args.figures:
+    if args.figures:
         from host import figures
-        for path in figures.draw_all(A, args.figures):
+        paths = figures.draw_all(A, args.figures) if A is not None else []
+        if known is not None:
+            paths += figures.draw_path(est, known, args.figures)
+        for path in paths:
             print("figure: %s" % path, file=sys.stderr)
     if args.json:
         print(json.dumps(r))

@@ -6,6 +6,10 @@
   fig15_naive_velocity.png    naive integration of the pelvis acceleration beside A-SLAC, velocity
   fig16_naive_trajectory.png  naive integration beside A-SLAC, trajectory
 Figures 15-16 need the *_naive columns (host.process writes them).
+A truth with no positions but a known path (host/evaluate_path.py) gets instead
+  path_known.png              plan view of the estimate in its own frame (start at the origin,
+                              the walk's first straight along +x) with the known legs drawn, and
+                              the distance walked against time beside the known distance
 """
 import os
 
@@ -75,3 +79,50 @@ def draw_all(A, out_dir):
                                           title="Fig. 16: naive integration vs A-SLAC"),
                            out_dir, "fig16_naive_trajectory.png"))
     return paths
+
+
+def draw_path(est, known, out_dir):
+    """path_known.png for estimate columns `est` and `known` (evaluate_path.read_path); returns
+    [path]."""
+    import numpy as np
+    os.makedirs(out_dir, exist_ok=True)
+    t = np.asarray(est["t"], float)
+    p = np.column_stack([est["px"], est["py"]])
+    sp = np.hypot(est["vx"], est["vy"])
+    a, b = known["walk_s"] or (known["walk_onset_s"] if known["walk_onset_s"] is not None
+                               else t[0], t[-1])
+    legs = known["legs"]
+    to = legs[0][1] if legs else b               # the first straight ends here
+    q = p - np.array([np.interp(a, t, p[:, i]) for i in range(2)])
+    d = np.array([np.interp(to, t, q[:, i]) for i in range(2)])
+    ang = np.arctan2(d[1], d[0]) if np.hypot(*d) > 1e-6 else 0.0
+    c, s_ = np.cos(-ang), np.sin(-ang)
+    q = q @ np.array([[c, s_], [-s_, c]])
+    m = (t >= a) & (t <= b)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 5.5))
+    ax.plot(q[m, 0], q[m, 1], "C0-", lw=1.0, label="A-SLAC (own frame)")
+    ax.plot([0], [0], "ko", ms=5, label="start")
+    ax.plot(q[m][-1:, 0], q[m][-1:, 1], "C0s", ms=6, label="end")
+    if legs:
+        ax.plot([0, legs[0][2]], [0, 0], "k-", lw=2, alpha=0.4, label="known leg")
+    elif known["known_distance_m"]:
+        ax.plot([0, known["known_distance_m"]], [0, 0], "k-", lw=2, alpha=0.4,
+                label="known distance, straight")
+    ax.set_xlabel("along the first straight (m)")
+    ax.set_ylabel("across (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Known path: trajectory")
+    dist = np.concatenate([[0.0], np.cumsum(0.5 * (sp[1:] + sp[:-1]) * np.diff(t))])
+    dist = dist - np.interp(a, t, dist)
+    bx.plot(t, np.where(t >= a, dist, np.nan), "C0-", lw=1.0, label="A-SLAC distance walked")
+    if known["known_distance_m"]:
+        bx.axhline(known["known_distance_m"], color="k", alpha=0.5, label="known distance")
+    bx.axvspan(a, b, color="0.9", zorder=0, label="walk")
+    bx.set_xlabel("t (s)")
+    bx.set_ylabel("distance (m)")
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=8)
+    bx.set_title("Known path: distance")
+    return [_save(fig, out_dir, "path_known.png")]

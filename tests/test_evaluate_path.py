@@ -188,3 +188,21 @@ def test_marpino_known_path_is_scored_from_the_importers_files(datasets_dir, tmp
     assert r["path_walk_s"] == pytest.approx(8.53 - 0.3, abs=0.02)
     assert r["still_s"] == pytest.approx(0.3, abs=0.02)
     assert np.isfinite(r["path_distance_m"]) and r["path_distance_m"] > 0
+
+
+def test_figures_for_a_known_path(tmp_path, capsys):
+    """Without positions the paper's figures cannot be drawn; the known path's is (the
+    trajectory in its own frame, the distance walked against the known distance)."""
+    t, p, legs, walk = _out_and_back()
+    still = (t < walk[0]) | (t > walk[1])
+    out, tr = _write(tmp_path, t, _est(t, p, scale=1.04), still, _extra(legs, walk))
+    figs = tmp_path / "fig"
+    assert E.main([out, tr, "--figures", str(figs)]) == 0
+    assert sorted(x.name for x in figs.iterdir()) == ["path_known.png"]
+    assert (figs / "path_known.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    out, tr = _write(tmp_path, t, _est(t, p), still, _extra(legs, walk), positions=p)
+    figs = tmp_path / "fig_both"
+    assert E.main([out, tr, "--figures", str(figs)]) == 0
+    names = sorted(x.name for x in figs.iterdir())
+    assert "path_known.png" in names and "fig12_trajectory.png" in names
+    capsys.readouterr()
