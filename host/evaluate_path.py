@@ -101,6 +101,22 @@ def _at(t, x, when):
     return np.array([np.interp(when, t, x[:, j]) for j in range(x.shape[1])])
 
 
+def walk_window(known, t):
+    """(from, to) s of the known walk within the estimate's times t: walk_s, else walk_onset_s
+    (or the start) to the end; ValueError when it lies outside them."""
+    t0, t1 = float(t[0]), float(t[-1])
+    if known["walk_s"] is not None:
+        a, b = known["walk_s"]
+    else:
+        a = known["walk_onset_s"] if known["walk_onset_s"] is not None else t0
+        b = t1
+    a, b = max(a, t0), min(b, t1)
+    if not b > a:
+        raise ValueError("the known walk %.2f..%.2f s lies outside the estimate (%.2f..%.2f s)"
+                         % (a, b, t0, t1))
+    return a, b
+
+
 def score_path(est, truth, known):
     """Figures of the module docstring for the estimate columns `est` (host.recording
     read_estimate), the Truth `truth` (only its standing rows are used) and `known` from
@@ -109,15 +125,7 @@ def score_path(est, truth, known):
     t = np.asarray(est["t"], float)
     p = np.column_stack([est["px"], est["py"]])
     v = np.column_stack([est["vx"], est["vy"]])
-    if known["walk_s"] is not None:
-        a, b = known["walk_s"]
-    else:
-        a = known["walk_onset_s"] if known["walk_onset_s"] is not None else t[0]
-        b = t[-1]
-    a, b = max(a, t[0]), min(b, t[-1])
-    if not b > a:
-        raise ValueError("the known walk %.2f..%.2f s lies outside the estimate (%.2f..%.2f s)"
-                         % (a, b, t[0], t[-1]))
+    a, b = walk_window(known, t)
     m = (t >= a) & (t <= b)
     r = {"path_walk_s": float(b - a), "path_distance_m": path_length(t[m], v[m])}
     known_d = known["known_distance_m"]

@@ -85,12 +85,13 @@ def draw_path(est, known, out_dir):
     """path_known.png for estimate columns `est` and `known` (evaluate_path.read_path); returns
     [path]."""
     import numpy as np
+
+    from host.evaluate_path import walk_window
     os.makedirs(out_dir, exist_ok=True)
     t = np.asarray(est["t"], float)
     p = np.column_stack([est["px"], est["py"]])
     sp = np.hypot(est["vx"], est["vy"])
-    a, b = known["walk_s"] or (known["walk_onset_s"] if known["walk_onset_s"] is not None
-                               else t[0], t[-1])
+    a, b = walk_window(known, t)
     legs = known["legs"]
     to = legs[0][1] if legs else b               # the first straight ends here
     q = p - np.array([np.interp(a, t, p[:, i]) for i in range(2)])

@@ -30,14 +30,14 @@ def predict_ahead(n, t, a, v, p, e_state=None, coupling=None, b=None, hold=None)
     base = np.maximum(np.arange(m) - n, 0)        # the filter sample each output starts from
     u = np.asarray(v, float)[base].copy()
     q = np.asarray(p, float)[base].copy()
+    e0 = np.asarray(e_state, float)[base] if e_state is not None else None
+    corr = -np.asarray(b, float)[base] if e_state is None else None   # the per-axis error
     for d in range(1, n + 1):
         j = base + d
         ok = j <= np.arange(m)                    # the first n outputs have fewer steps
         jj = np.minimum(j, m - 1)
-        if e_state is not None:
-            corr = np.einsum("nij,nj->ni", coupling[jj], e_state[base])
-        else:
-            corr = -np.asarray(b, float)[base]
+        if e0 is not None:                        # the 7-state error through this step's R [f x]
+            corr = np.einsum("nij,nj->ni", coupling[jj], e0)
         u_next = u + (a_tr[jj] + corr) * dt[jj][:, None]
         q = np.where(ok[:, None], q + 0.5 * (u + u_next) * dt[jj][:, None], q)
         u = np.where(ok[:, None], u_next, u)
