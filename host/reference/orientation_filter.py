@@ -416,7 +416,10 @@ class OrientationFilter:
             self.init_moving = False
         if self.reinit or self.heading_snap and self.recover_time > 0:   # tilt / heading not back
             flags |= RECOVERING
-        if self.init_time >= 0.0:
+        # while the inclination is the running mean of gravity (start, after a long gap) its
+        # corrections are the attitude being found, not a rate error: no bias from them
+        initialising = self.init_time >= 0.0
+        if initialising:
             lp = None if sat else self._init_mean(a_i, dt, static)
         elif acc_sat or p.acc_reject_m_s2 is not None and abs(fn - p.g_m_s2) > p.acc_reject_m_s2:
             flags |= ACC_REJECTED
@@ -439,7 +442,7 @@ class OrientationFilter:
         if an > 1e-6:
             # motion bias: the correction angle (world) maps to a rate error in the sensor frame
             if (p.tau_bias_motion_s > 0 and not at_rest and flags & ACC_REJECTED == 0
-                    and self.recover_time <= 0
+                    and self.recover_time <= 0 and not initialising
                     and rate < p.motion_bias_max_rate_rad_s and dt > 0):
                 c_s = _qrot([q6[0], -q6[1], -q6[2], -q6[3]], [2.0 * corr[1], 2.0 * corr[2], 0.0])
                 lim = p.bias_max_rad_s

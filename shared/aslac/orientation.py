@@ -316,7 +316,8 @@ class Orientation:
         if self.reinit or self.heading_snap and self.recover_us > 0:   # tilt / heading not back
             flags |= RECOVERING
         corr_ok = True
-        if self.init_us >= 0:
+        initialising = self.init_us >= 0     # attitude being found: no motion bias from it
+        if initialising:
             if sat:
                 corr_ok = False
             else:
@@ -339,7 +340,7 @@ class Orientation:
         m = self._m6
         qmatrix_into(m, self.q14)
         if corr_ok and s.motion_gain_q30 > 0 and not at_rest and self.recover_us <= 0 \
-                and slow and dt > 0:
+                and slow and dt > 0 and not initialising:
             # the correction angle (world, rad Q28: 2 corr = [uy, -ux, 0]) as a sensor rate error
             lim = s.bias_max_q26
             for i in range(3):
