@@ -1,6 +1,7 @@
 """Scoring orientation estimates against optical truth, and the reference filters to compare with.
 
     trial = load_broad(path)                         # a BROAD HDF5 trial (dlaidig/broad)
+    trial = load_repoimu(path)                       # a RepoIMU CSV trial (T-stick, pendulum)
     est = run_filter("ours" | "vqf" | "imufusion", acc, gyr, mag, rate_hz, static_mask)
     score = orientation_errors(R_est, R_true, mask)  # after fitting the constant rotations
 
@@ -37,6 +38,38 @@ def load_broad(path):
     static[:max(0, first_move - int(0.5 * rate))] = True   # still start, minus a safety margin
     return {"t": np.arange(n) / rate, "acc": acc, "gyr": gyr, "mag": mag, "R_true": R_true,
             "movement": movement & ok, "rate_hz": rate, "static_mask": static}
+
+
+def load_repoimu(path, still_rad_s=0.1, margin_s=0.5):
+    """A RepoIMU trial (Szczesna et al. 2016; agnieszkaszczesna/RepoIMU): the same dict as
+    load_broad. The CSV is ';'-separated with two header lines: t (s), the Vicon quaternion
+    w, x, y, z (sensor -> optical world: the inverse convention scores 100 deg off on the
+    T-stick), acc (m/s^2), gyro (rad/s), mag (normalised, |m| ~ 1; only its direction matters
+    here). The pendulum files are logged at ~167 Hz with two rows in three repeating the IMU
+    sample before (the IMU updates slower than the log): kept as logged, as a device would
+    deliver them; the filters get the median rate (ours also the time stamps). Static = the
+    still start (|gyro| < still_rad_s) minus margin_s; scored = every later sample with a
+    reference."""
+    a = np.genfromtxt(path, delimiter=";", skip_header=2)
+    if a.ndim != 2 or a.shape[1] < 14:
+        raise ValueError("%s: not a RepoIMU trial (expected 14 ';'-separated columns: t, "
+                         "quaternion w x y z, acc, gyro, mag)" % (path,))
+    t = a[:, 0]
+    quat = a[:, 1:5]
+    acc, gyr, mag = a[:, 5:8], a[:, 8:11], a[:, 11:14]
+    dt = np.diff(t)
+    if len(t) < 2 or not np.all(dt > 0):
+        raise ValueError("%s: time stamps are not increasing" % (path,))
+    rate = float(1.0 / np.median(dt))
+    ok = np.all(np.isfinite(quat), axis=1) & (np.linalg.norm(np.nan_to_num(quat), axis=1) > 0.5)
+    R_true = np.full((len(t), 3, 3), np.nan)
+    R_true[ok] = quat_to_matrix(quat[ok] / np.linalg.norm(quat[ok], axis=1)[:, None])
+    moving = np.linalg.norm(gyr, axis=1) > still_rad_s
+    first_move = int(np.argmax(moving)) if moving.any() else len(t)
+    static = np.zeros(len(t), dtype=bool)
+    static[:max(0, first_move - int(margin_s * rate))] = True
+    return {"t": t - t[0], "acc": acc, "gyr": gyr, "mag": mag, "R_true": R_true,
+            "movement": ~static & ok, "rate_hz": rate, "static_mask": static}
 
 
 def run_filter(name, acc, gyr, mag, rate_hz, static_mask=None, t=None):

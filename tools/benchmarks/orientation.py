@@ -3,6 +3,8 @@
 Orientation: RMS total / inclination / heading error (deg) of our filter, VQF and imufusion on
   - the BROAD trials in ../shared/datasets/broad (optical truth; constant world and sensor
     rotations fitted as in the BROAD paper; mean over trials; 9D = with magnetometer), and
+  - the RepoIMU trials in ../shared/datasets/repoimu (T-stick and a 3-segment pendulum, Vicon
+    truth, scored the same way, 9D), and
   - simulator recordings (host.sim: walk 1.3 m/s and jog 2.8 m/s, all three IMUs; truth = bone
     frames times the true mount; world heading fitted, since magnetic north is not sim x), and
   - the scenarios loop, jumpwalk, jog, stopgo (seed 1; minutes long, turns, magnetic disturbers).
@@ -18,6 +20,9 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BROAD = os.path.join(os.path.dirname(ROOT), "shared", "datasets", "broad")
 TRIALS = ("09_undisturbed_fast_rotation_with_breaks_B", "16_undisturbed_fast_translation_B")
+REPOIMU = os.path.join(os.path.dirname(ROOT), "shared", "datasets", "repoimu")
+REPOIMU_TRIALS = ("TStick_Test02_Trial2", "Pendulum_Test05_Trial1_Segment_1",
+                  "Pendulum_Test05_Trial1_Segment_2", "Pendulum_Test05_Trial1_Segment_3")
 FILTERS = ("ours", "vqf", "imufusion")
 SEGS = ("pelvis", "thigh", "shank")
 _CACHE = {}
@@ -35,6 +40,26 @@ def _broad(quick):
             d = load_broad(path)
             for f in FILTERS:
                 R = run_filter(f, d["acc"], d["gyr"], d["mag"], d["rate_hz"], d["static_mask"])
+                out[f].append(orientation_errors(R, d["R_true"], d["movement"]))
+        _CACHE[key] = out
+    return _CACHE[key]
+
+
+def _repoimu(quick):
+    """The RepoIMU trials (a hand-held T-stick and the three segments of a pendulum; Vicon
+    truth), 9D, scored over every sample after the still start."""
+    key = ("repoimu", quick)
+    if key not in _CACHE:
+        from host.reference.orientation_eval import load_repoimu, orientation_errors, run_filter
+        out = {f: [] for f in FILTERS}
+        for trial in REPOIMU_TRIALS:
+            path = os.path.join(REPOIMU, trial + ".csv")
+            if not os.path.exists(path):
+                raise RuntimeError("RepoIMU trial missing: %s" % path)
+            d = load_repoimu(path)
+            for f in FILTERS:
+                R = run_filter(f, d["acc"], d["gyr"], d["mag"], d["rate_hz"], d["static_mask"],
+                               t=d["t"])
                 out[f].append(orientation_errors(R, d["R_true"], d["movement"]))
         _CACHE[key] = out
     return _CACHE[key]
@@ -179,6 +204,11 @@ for _f in FILTERS:
         ("orient_rms_deg_broad_" + _f, lambda q, f=_f: _mean(_broad(q)[f], "total_deg")),
         ("orient_incl_rms_deg_broad_" + _f, lambda q, f=_f: _mean(_broad(q)[f], "incl_deg")),
         ("orient_heading_rms_deg_broad_" + _f, lambda q, f=_f: _mean(_broad(q)[f], "heading_deg")),
+        ("orient_rms_deg_repoimu_" + _f, lambda q, f=_f: _mean(_repoimu(q)[f], "total_deg")),
+        ("orient_incl_rms_deg_repoimu_" + _f,
+         lambda q, f=_f: _mean(_repoimu(q)[f], "incl_deg")),
+        ("orient_heading_rms_deg_repoimu_" + _f,
+         lambda q, f=_f: _mean(_repoimu(q)[f], "heading_deg")),
         ("orient_incl_rms_deg_sim_" + _f, lambda q, f=_f: _mean(_sim_orient(q)[f], "incl_deg")),
         ("orient_heading_rms_deg_sim_" + _f, lambda q, f=_f: _mean(_sim_orient(q)[f], "heading_deg")),
         ("orient_incl_rms_deg_scenarios_" + _f,
@@ -199,6 +229,7 @@ MEASURES += [
 
 REFERENCE = {
     "orient_rms_deg_broad_ours": "aim: within ~1 deg of VQF",
+    "orient_rms_deg_repoimu_ours": "aim: within ~1 deg of VQF",
     "orient_incl_rms_deg_sim_ours": "aim: within ~1 deg of VQF",
     "calib_mount_err_deg_sim_thigh": "declared mounts are off by up to 10 deg",
     "contact_flat_precision_sim": "fraction of our flat samples that are truly flat",
