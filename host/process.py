@@ -92,7 +92,8 @@ def input_warnings(rec):
         if ang is not None:
             out.append("the %s IMU tilted by %.1f deg during the declared static start "
                        "(static_s %.2f s; a still body moves < %.0f deg): the filters take their "
-                       "gyro bias and starting inclination there, so the estimate will drift; "
+                       "starting inclination there, and their gyro bias from what of it reads as "
+                       "rest, so the estimate may drift; "
                        "record the static start standing still, or declare a shorter static_s"
                        % (seg, ang, static_s, STATIC_TILT_MAX_DEG))
     partial = rec.meta.get("partial")
