@@ -94,14 +94,13 @@ def test_heel_fault_is_flagged_and_fixes_resume(runs, engine, fault):
     assert not np.any(np.asarray(runs["clean", engine]["flags"]).astype(int) & FSR_DEGRADED)
 
 
-# without the fallback: a dead heel gives no foot flat at all (no fix: 0.41 m/s, 0.58 before the
-# rest blocks of the orientation filter changed its biases; 0.05 with the fallback); a shorted one
+# without the fallback: a dead heel gives no foot flat at all (no fix, > 0.45 m/s); a shorted one
 # makes every forefoot load a "foot flat" with the ankle moving: measured 0.265 m/s against 0.255
 # with the fallback. The filter itself discounts most of those wrong fixes (the innovation-scaled
 # fix noise and the Huber weight; with the declared noise believed it was > 0.45, with the noise
 # scaling alone 0.368), so the fallback's gain there is small but must not be a loss.
 @pytest.mark.parametrize("fault,rms_max,late_max,without_min,factor",
-                         [("dead", 0.10, 0.15, 0.30, 1.8), ("short", 0.45, 0.45, 0.25, 1.0)])
+                         [("dead", 0.10, 0.15, 0.45, 1.8), ("short", 0.45, 0.45, 0.25, 1.0)])
 def test_velocity_stays_bounded_and_is_worse_without_the_fallback(runs, monkeypatch, fault,
                                                                   rms_max, late_max,
                                                                   without_min, factor):

@@ -34,8 +34,8 @@ def test_the_kalman_heading_beats_the_first_order_step(motion, case):
         gyr = gyr + np.outer(np.clip((t - 5.0) / 60.0, 0.0, 1.0), np.radians([0.05] * 3))
     kf = _heading_rms(t, R, acc, gyr, mag, True)
     fo = _heading_rms(t, R, acc, gyr, mag, False)
-    # measured (deg, Kalman / first order): clean 0.16 / 0.20, hard iron 0.61 / 0.97, drift
-    # 0.19 / 0.33 (with the per-sample rest updates of the static start, before its blocks:
+    # measured (deg, Kalman / first order): clean 0.16 / 0.20, hard iron 0.69 / 1.15, drift
+    # 0.18 / 0.25 (with the static start's bias sample by sample, before it was one measurement:
     # 0.16 / 0.25, 0.68 / 1.09, 0.18 / 0.25); in the clean case both are good
     assert kf < {"clean": 0.9}.get(case, 0.75) * fo and kf < 0.8, (kf, fo)
 

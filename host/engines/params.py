@@ -96,9 +96,6 @@ def settings_values(rate_hz=100.0, options=None):
         b0, b1, b2, a1, a2 = _butter2(tau, rate_hz)
         return _q(1.0 + a1 + a2, 30), _q(1.0 - a2, 30)
 
-    if op.rest_gate_sigma != 3.0:
-        raise ValueError("shared/aslac does not implement: rest_gate_sigma %r (only 3.0)"
-                         % (op.rest_gate_sigma,))
     lpa, lpb = lp(op.tau_acc_s)
     lfa, lfb = lp(op.tau_acc_recover_s)
     lppa, lppb = lp(po.orientation_params("pelvis").tau_acc_s)
@@ -115,8 +112,8 @@ def settings_values(rate_hz=100.0, options=None):
         "bias_drift_q40_s": _q(op.bias_drift_rad_s_per_sqrt_s ** 2, 40),
         "gyr_noise_var_q40": _q(op.gyr_noise_rad_s ** 2, 40),
         "bias_max_q26": _q(op.bias_max_rad_s, 26),
-        "rest_block_us": int(round(op.rest_block_s * 1e6)),
-        "rest_sway_q14_us": int(round(op.rest_sway_rad_s * 16384 * 1e6)),
+        "rest_window_us": int(round(op.rest_window_s * 1e6)),
+        "rest_sway_q14_us": int(round(op.rest_sway_rad * 16384 * 1e6)),
         "motion_gain_q30": _q(1.0 / (4.0 * op.tau_bias_motion_s), 30) if op.tau_bias_motion_s > 0 else 0,
         "motion_max_rate2_q10": int(round((op.motion_bias_max_rate_rad_s * 1024) ** 2)),
         "mag_norm_tol_q15": _q(op.mag_norm_tol, 15),

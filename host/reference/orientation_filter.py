@@ -16,10 +16,9 @@ closed-form update that ports to fixed point; no matrix covariance):
           constant tau_mag_s; the magnetometer never touches inclination. A sample is used only
           while its field norm and dip angle match the reference learnt in the static period.
   b       gyro bias (rad/s, sensor frame) with scalar covariance p*I3: Kalman update with the raw
-          gyro as measurement at rest (static start and detected rests), each 1 s block of rest
-          then re-taken as one measurement that knows a standing wearer moves, or refused as
-          motion (_rest_block_end); plus slow integral action on the inclination correction in
-          motion.
+          gyro at rest (static start and detected rests; the mean over the rest so far as one
+          measurement that knows a standing wearer sways), plus slow integral action on the
+          inclination correction in motion.
 
 Bad input (saturation, frozen sensor, NaN, gaps in t) keeps the filter finite and is flagged;
 afterwards the low-pass and the heading run with short time constants for a few seconds
@@ -48,9 +47,6 @@ _HALF_PI = 0.5 * math.pi
 # lost rotation and is taken at once; below it, it may come from the tilt still left after the
 # mean (a 10 deg tilt error shows as ~17 deg of heading at a 60 deg dip) and is filtered
 SNAP_RAD = math.radians(30.0)
-# the bias variance a rejected rest block may raise it to, (rad/s)^2: the board's Q40 ceiling
-# (2^30 - 1 = (1.8 deg/s)^2)
-_BIAS_VAR_MAX = (2 ** 30 - 1) / 2.0 ** 40
 
 
 class OrientationFilter:
@@ -83,12 +79,11 @@ class OrientationFilter:
         self.rest_gyr = [0.0, 0.0, 0.0]
         self.rest_acc = [0.0, 0.0, 0.0]
         self.rest_time = 0.0
-        self.rb_sum = [0.0, 0.0, 0.0]              # this rest block's gyro sum, rad/s
-        self.rb_n = 0
-        self.rb_time = 0.0
+        self.rb_sum = [0.0, 0.0, 0.0]              # this rest's gyro sum, rad/s
+        self.rb_n = 0                              # its samples (0: not in a rest)
+        self.rb_time = 0.0                         # its duration, s
         self.rb_bias = [0.0, 0.0, 0.0]             # the bias and its variance at its start
         self.rb_var = 0.0
-        self.rest_rejected = 0                     # rest blocks refused as motion
         self.rest_init = False
         self.mag_ref_norm = 0.0
         self.mag_ref_dip = 0.0
@@ -166,60 +161,42 @@ class OrientationFilter:
         return self.rest_time >= p.rest_min_s, still
 
     def _bias_rest_update(self, gyr, dt):
-        """Scalar-covariance Kalman update of the bias with the raw gyro (true rate = 0), and the
-        sample into the rest block that checks these updates (_rest_block_end)."""
+        """Kalman update of the bias at rest (true rate = 0) with the mean rate over the whole
+        rest so far as ONE measurement from the bias the rest began with. A standing body is
+        not still to the gyro: it sways, and settles after a stop, within a small angle, so the
+        mean of T seconds carries up to rest_sway_rad / T of the wearer's own rate besides the
+        gyro noise. A short rest (a stop, a 0.3 s static start) then moves the bias little,
+        a long one converges on its mean. rest_window_s = 0: every sample a measurement of
+        noise gyr_noise_rad_s (the earlier filter)."""
         p = self.p
-        if p.rest_block_s > 0:
-            if self.rb_n == 0:                    # a block starts: what to go back to
-                self.rb_bias = list(self.bias)
-                self.rb_var = self.bias_var
-            s = self.rb_sum
-            for i in range(3):
-                s[i] += gyr[i]
-            self.rb_n += 1
-            self.rb_time += dt
-        r = p.gyr_noise_rad_s ** 2
-        k = self.bias_var / (self.bias_var + r)
         lim = p.bias_max_rad_s
-        for i in range(3):
-            self.bias[i] = min(lim, max(-lim, self.bias[i] + k * (gyr[i] - self.bias[i])))
-        self.bias_var *= (1.0 - k)
-        if p.rest_block_s > 0 and (self.rb_time >= p.rest_block_s or self.rb_n >= 4096):
-            self._rest_block_end()
-
-    def _rest_block_end(self):
-        """A block of rest (rest_block_s, or the rest's last, shorter part) ends: its mean rate
-        must be a bias. Standing is not still to the gyro (a standing body sways, a stopping one
-        settles), so the mean of T seconds carries the wearer's own rate, ~rest_sway_rad_s * 1 s
-        / T, besides the gyro noise. A block whose mean is further from the bias it started with
-        than rest_gate_sigma of that (and of the bias's own sigma) was motion that passed every
-        deviation test (a body turning slowly): its updates are undone and the bias variance
-        raised to what the block says. Within it, the block is one measurement of the bias."""
-        p = self.p
-        n, T, s = self.rb_n, self.rb_time, self.rb_sum
-        self.rb_sum = [0.0, 0.0, 0.0]
-        self.rb_n = 0
-        self.rb_time = 0.0
-        if n == 0 or T <= 0.0:
+        if p.rest_window_s <= 0:
+            r = p.gyr_noise_rad_s ** 2
+            k = self.bias_var / (self.bias_var + r)
+            for i in range(3):
+                self.bias[i] = min(lim, max(-lim, self.bias[i] + k * (gyr[i] - self.bias[i])))
+            self.bias_var *= (1.0 - k)
             return
+        if self.rb_n == 0 or self.rb_n >= 4096 or self.rb_time >= p.rest_window_s:
+            self.rb_bias = list(self.bias)        # a rest (or its next window) starts from here
+            self.rb_var = self.bias_var
+            self.rb_sum = [0.0, 0.0, 0.0]
+            self.rb_n = 0
+            self.rb_time = 0.0
+        sm = self.rb_sum
+        for i in range(3):
+            sm[i] += gyr[i]
+        self.rb_n += 1
+        self.rb_time += dt
+        n, T = self.rb_n, self.rb_time
+        if T <= 0.0:
+            return
+        r = p.gyr_noise_rad_s ** 2 / n + (p.rest_sway_rad / T) ** 2
+        k = self.rb_var / (self.rb_var + r)
         b = self.rb_bias
-        e = [s[i] / n - b[i] for i in range(3)]
-        r = p.gyr_noise_rad_s ** 2 / n + (p.rest_sway_rad_s / T) ** 2
-        e2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
-        if e2 > p.rest_gate_sigma ** 2 * (self.rb_var + r):
-            # undone; but the bias may be that far off (a gyro whose offset moved while the
-            # wearer walked): its variance says so, and the next block that agrees is taken
-            self.bias = list(b)
-            self.bias_var = min(max(self.rb_var, e2 / p.rest_gate_sigma ** 2), _BIAS_VAR_MAX)
-            self.rest_rejected += 1
-        else:
-            # taken as ONE measurement of that variance: the per-sample updates (which keep the
-            # attitude right inside the block) count every sample as independent and so
-            # believe a short or swaying block far more than it says
-            k = self.rb_var / (self.rb_var + r)
-            lim = p.bias_max_rad_s
-            self.bias = [min(lim, max(-lim, b[i] + k * e[i])) for i in range(3)]
-            self.bias_var = self.rb_var * (1.0 - k)
+        for i in range(3):
+            self.bias[i] = min(lim, max(-lim, b[i] + k * (sm[i] / n - b[i])))
+        self.bias_var = self.rb_var * (1.0 - k)
 
     def _mag_reference_refresh(self):
         """Recompute the static-start reference with the current hard-iron estimate."""
@@ -438,8 +415,8 @@ class OrientationFilter:
         if at_rest and not sat:
             flags |= REST
             self._bias_rest_update(gyr, dt)
-        elif self.rb_n:                            # the rest ended: its last, shorter block
-            self._rest_block_end()
+        else:
+            self.rb_n = 0                          # the rest ended: the next one starts anew
 
         # strapdown integration of the bias-corrected rate
         g = gyr

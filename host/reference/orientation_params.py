@@ -113,21 +113,18 @@ class OrientationParams:
     bias_drift_rad_s_per_sqrt_s: float = math.radians(0.01)   # random-walk density of the bias
     gyr_noise_rad_s: float = math.radians(0.5)          # per-sample gyro noise seen at rest
     bias_max_rad_s: float = math.radians(5.0)           # estimates are clipped to this
-    # rest updates in blocks: inside a rest the bias follows every sample (the attitude needs it
-    # at once), and every rest_block_s (and at the rest's end) the block's mean rate replaces
-    # them as ONE measurement of the bias: the mean of a standing wearer over T s carries their
-    # own rate, rest_sway_rad_s * 1 s / T (1 s means in the static starts of neura, ipol-gait:
-    # 0.03-0.17 deg/s per axis, one ipol wearer up to 0.76), besides the gyro noise. Further
-    # than rest_gate_sigma of that and of the bias's sigma, the block was motion: not taken, the
-    # bias variance raised to what it says (so a bias that really moved is taken from the next
-    # block that agrees). Why: a body settling after a stop turns at up to 1.3 deg/s while
-    # every deviation test calls it still (simulator stop-go seed 4: 0.46 deg/s of bias error,
-    # the pelvis heading drifting 15 deg over 35 s), a swaying 0.3 s static start reads 3-4
-    # deg/s (marpino-walk), and sample by sample both were taken at face value.
-    # rest_block_s = 0: the per-sample updates alone.
-    rest_block_s: float = 1.0
-    rest_sway_rad_s: float = math.radians(0.15)
-    rest_gate_sigma: float = 3.0
+    # gyro bias at rest: the mean rate over the whole rest so far is ONE measurement of the bias
+    # (from the bias the rest began with), of variance gyr_noise^2 / n + (rest_sway_rad / T)^2:
+    # a standing body sways and settles within a small angle, so T seconds of it hold up to
+    # rest_sway_rad / T of its own mean rate. 0.15 deg: the 1 s means of the real static starts
+    # of neura and ipol-gait are 0.02-0.17 deg/s per axis (one ipol wearer up to 0.76; the
+    # simulator's standing 0.2-0.6). Sample by sample, as before, a 0.73 s rest after a stop in
+    # which the body settled at 1.3 deg/s moved the pelvis bias by 0.46 deg/s (simulator stop-go
+    # seed 4: its heading drifted 15 deg), and a swaying 0.3 s static start gave a 4 deg/s bias
+    # (marpino-walk). A rest longer than rest_window_s continues as a new measurement from where
+    # it got to. rest_window_s = 0: every sample one measurement of noise gyr_noise_rad_s.
+    rest_window_s: float = 20.0
+    rest_sway_rad: float = math.radians(0.15)
     # bias in motion: integral action on the inclination correction, time constant (0 = off),
     # only while the rate is below motion_bias_max_rate_rad_s (gyro scale errors dominate above)
     tau_bias_motion_s: float = 60.0

@@ -11,9 +11,9 @@ Structure as the float reference: q = Rz(delta) * q_inc * q_gyr.
          smallest rotation taking it onto +z is applied every sample (shared.aslac.inclination)
   delta  heading offset, turn28 (2^28 = one turn), pulled to the magnetometer heading with
          tau_mag (shared.aslac.heading)
-  bias   gyro bias, rad/s Q26, scalar-covariance Kalman update at rest ((rad/s)^2 Q40), each
-         block of rest checked and re-taken as one measurement (_rest_block_end), plus integral
-         action on the inclination correction in motion.
+  bias   gyro bias, rad/s Q26, scalar-covariance Kalman update at rest ((rad/s)^2 Q40; the
+         mean over the rest so far as one measurement), plus integral action on the inclination
+         correction in motion.
 Bad input as the float reference: a saturated accelerometer sample never enters the inclination;
 a saturated gyro (the clipped rate is integrated) or a frozen stretch longer than gap_reset_us
 loses the rotation, so the inclination restarts from the running mean (RECOVERING meanwhile, no
@@ -43,8 +43,6 @@ RECOVERING = const(128)
 _ONE28 = const(0x10000000)
 _GYR_Q30 = const(1311823)         # rad/s per gyro count (0.0012217304764) * 2^30
 _GYR_HI = const(40)               # _GYR_Q30 >> 15
-_REST_GATE2 = const(9)            # rest block gate, sigma^2 (float rest_gate_sigma = 3)
-_REST_V_MAX = const(119304647)    # SMALL_MAX // 9: above it every block passes (e2 < 2^30)
 _GYR_LO = const(1103)             # _GYR_Q30 & 0x7FFF
 _SNAP_T28 = const(22369621)       # 30 deg in turn28: the float reference's SNAP_RAD
 
@@ -84,13 +82,11 @@ class Orientation:
         self.hk_p01_max = isqrt(s.hk_prec_p) * isqrt(s.hk_bvar_max_p)   # Q4 x Q12 -> Q8
         self.bias = [0, 0, 0]            # rad/s Q26
         self.bias_var = s.bias_var0_q40
-        self.rb_sum = [0, 0, 0]          # this rest block's gyro counts (|sum| < n * 2^15)
-        self.rb_n = 0
-        self.rb_us = 0
+        self.rb_sum = [0, 0, 0]          # this rest's gyro counts (|sum| < 4096 * 2^15)
+        self.rb_n = 0                    # its samples (0: not in a rest)
+        self.rb_us = 0                   # its duration, us
         self.rb_bias = [0, 0, 0]         # the bias (Q26) and its variance (Q40) at its start
         self.rb_var = 0
-        self.rb_e = [0, 0, 0]            # its mean rate minus that bias, rad/s Q26
-        self.rest_rejected = 0           # rest blocks refused as motion
         self.acc_init = False
         self.lp_y = [0, 0, 0]            # low-pass output, Q12 counts
         self.lp_d = [0, 0, 0]            # its step per sample, Q12 counts * 2^8
@@ -170,90 +166,64 @@ class Orientation:
         return dg < s.rest_gyr_dev2_c4 and da < s.rest_acc_dev2_c4 and n2 < s.rest_lim2_c4
 
     def _bias_rest_update(self, raw, at, dt):
+        """The float reference's bias at rest: the mean rate over the rest so far (counts summed,
+        |sum| < 4096 * 2^15) as one measurement from the bias the rest began with, of variance
+        gyro noise / n + (rest_sway_q14_us / T)^2 (the wearer's own sway angle over T us);
+        rest_window_us = 0: sample by sample."""
         s = self.s
-        if s.rest_block_us > 0:
-            if self.rb_n == 0:                          # a block starts: what to go back to
-                for i in range(3):
-                    self.rb_bias[i] = self.bias[i]
-                self.rb_var = self.bias_var
-            for i in range(3):
-                self.rb_sum[i] += raw[at + 3 + i]
-            self.rb_n += 1
-            self.rb_us += dt
-        k = div(self.bias_var, self.bias_var + s.gyr_noise_var_q40, 30)
         lim = s.bias_max_q26
         b = self.bias
+        if s.rest_window_us <= 0:
+            k = div(self.bias_var, self.bias_var + s.gyr_noise_var_q40, 30)
+            for i in range(3):
+                g = mul(raw[at + 3 + i], _GYR_Q30, 4)      # rad/s Q26
+                if g > 0x1FFFFFFF:
+                    g = 0x1FFFFFFF
+                elif g < -0x1FFFFFFF:
+                    g = -0x1FFFFFFF
+                x = b[i] + mul(k, g - b[i], 30)
+                if x > lim:
+                    x = lim
+                elif x < -lim:
+                    x = -lim
+                b[i] = x
+            self.bias_var -= mul(self.bias_var, k, 30)
+            return
+        sm = self.rb_sum
+        b0 = self.rb_bias
+        if self.rb_n == 0 or self.rb_n >= 4096 or self.rb_us >= s.rest_window_us:
+            for i in range(3):                          # a rest (or its next window) starts
+                b0[i] = b[i]
+                sm[i] = 0
+            self.rb_var = self.bias_var
+            self.rb_n = 0
+            self.rb_us = 0
         for i in range(3):
-            g = mul(raw[at + 3 + i], _GYR_Q30, 4)      # rad/s Q26
-            if g > 0x1FFFFFFF:
-                g = 0x1FFFFFFF
-            elif g < -0x1FFFFFFF:
-                g = -0x1FFFFFFF
-            x = b[i] + mul(k, g - b[i], 30)
+            sm[i] += raw[at + 3 + i]
+        self.rb_n += 1
+        n = self.rb_n
+        if self.rb_us < 0x20000000:
+            self.rb_us += dt
+        if self.rb_us <= 0:
+            return
+        w = div(s.rest_sway_q14_us, self.rb_us, 0)     # the wearer's own mean rate, rad/s Q14
+        if w > 16383:
+            w = 16383
+        vb = self.rb_var >> 12                          # Q28 (bias_var <= SMALL_MAX)
+        k = div(vb, vb + ((s.gyr_noise_var_q40 // n) >> 12) + w * w, 30)   # sum < 2^29
+        for i in range(3):
+            m = div(sm[i], n, 8)                        # mean, counts Q8 (|m| < 2^23)
+            e = mul(m, _GYR_Q30, 12) - b0[i]            # rad/s Q26
+            if e > 0x1FFFFFFF:
+                e = 0x1FFFFFFF
+            elif e < -0x1FFFFFFF:
+                e = -0x1FFFFFFF
+            x = b0[i] + mul(k, e, 30)
             if x > lim:
                 x = lim
             elif x < -lim:
                 x = -lim
             b[i] = x
-        self.bias_var -= mul(self.bias_var, k, 30)
-        if s.rest_block_us > 0 and (self.rb_us >= s.rest_block_us or self.rb_n >= 4096):
-            self._rest_block_end()
-
-    def _rest_block_end(self):
-        """The float reference's rest block: its mean rate against the bias it started with,
-        within 3 sigma of the bias's variance, the gyro noise over n samples and the wearer's
-        own rate (rest_sway_q14_us / T), is one measurement of the bias that replaces the
-        block's per-sample updates; beyond, they are undone and the variance raised to what
-        the block says (e^2 / 9)."""
-        s = self.s
-        n = self.rb_n
-        t_us = self.rb_us
-        sm = self.rb_sum
-        self.rb_n = 0
-        self.rb_us = 0
-        if n == 0 or t_us <= 0:
-            for i in range(3):
-                sm[i] = 0
-            return
-        e2 = 0
-        ev = self.rb_e
-        for i in range(3):
-            m = div(sm[i], n, 8)                        # mean, counts Q8 (|m| < 2^23)
-            sm[i] = 0
-            e = mul(m, _GYR_Q30, 12) - self.rb_bias[i]  # rad/s Q26
-            if e > 0x1FFFFFFF:
-                e = 0x1FFFFFFF
-            elif e < -0x1FFFFFFF:
-                e = -0x1FFFFFFF
-            ev[i] = e
-            e = (e >> 11) + 1 >> 1 if e >= 0 else -((-e >> 11) + 1 >> 1)   # Q14
-            if e > 16383:
-                e = 16383
-            elif e < -16383:
-                e = -16383
-            e2 += e * e                                 # Q28, < 3 * 2^28
-        vb = self.rb_var >> 12                          # Q28 (bias_var <= SMALL_MAX)
-        w = div(s.rest_sway_q14_us, t_us, 0)            # the wearer's mean rate, rad/s Q14
-        if w > 16383:
-            w = 16383
-        v = vb + ((s.gyr_noise_var_q40 // n) >> 12) + w * w    # < 2^19 + 2^18 + 2^28
-        if v <= _REST_V_MAX and e2 > _REST_GATE2 * v:
-            for i in range(3):
-                self.bias[i] = self.rb_bias[i]
-            v = e2 // _REST_GATE2                        # Q28: the variance the block says
-            v = SMALL_MAX if v > 262143 else v << 12     # Q40, at most SMALL_MAX
-            self.bias_var = v if v > self.rb_var else self.rb_var
-            self.rest_rejected += 1
-            return
-        k = div(vb, v, 30)                              # the block as one measurement
-        lim = s.bias_max_q26
-        for i in range(3):
-            x = self.rb_bias[i] + mul(k, ev[i], 30)
-            if x > lim:
-                x = lim
-            elif x < -lim:
-                x = -lim
-            self.bias[i] = x
         self.bias_var = self.rb_var - mul(self.rb_var, k, 30)
 
     def hold(self):
@@ -329,8 +299,8 @@ class Orientation:
         if at_rest and not sat:
             flags |= REST
             self._bias_rest_update(raw, at, dt)
-        elif self.rb_n:                                 # the rest ended: its last block
-            self._rest_block_end()
+        else:
+            self.rb_n = 0                               # the rest ended: the next starts anew
         # strapdown integration of the bias-corrected rate
         w = self.w
         b = self.bias

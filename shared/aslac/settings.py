@@ -77,9 +77,9 @@ FIELDS = (
     "heading_kf", "hk_period_us", "hk_adapt_us", "hk_e2_init", "hk_rmin_p", "hk_rmax_p",
     "hk_p0_p", "hk_prec_p", "hk_b0_p", "hk_bvar_max_p", "hk_bmax_t28", "hk_q00_q24_us",
     "hk_q11_q24_us",
-    # orientation: rest updates checked in blocks of this many us (0: off) against the wearer's
-    # own mean rate over a block, rad/s Q14 * us (orientation.py _rest_block_end)
-    "rest_block_us", "rest_sway_q14_us",
+    # orientation: the bias at rest from the mean over a rest of up to this many us (0: sample
+    # by sample) against the wearer's own sway angle, rad Q14 * 1e6 (orientation.py)
+    "rest_window_us", "rest_sway_q14_us",
 )
 
 
@@ -94,7 +94,7 @@ DEFAULTS_100HZ = (
     230400, 100, 2000000, 1, 1, 2, 1, 10240000, 102400, 1, 2000000, 2145, 2145338, 25, 0, 2,
     42949673, 40960000, 154619, 25600, 209715, 1000000, 50, 4096, 2046, 100000, 512, 1, 1000000,
     3000000, 828504, 530243, 477218588, 2120972, 53024288, 59700, 5970004, 390937, 890, 225,
-    1000000, 42893212,
+    20000000, 42893212,
 )
 
 

@@ -1,14 +1,13 @@
-"""Rest updates of the gyro bias in blocks, float and board: what a standing wearer's own motion
-may put into a "rest" stays out of the bias.
+"""The gyro bias at rest, float and board: the mean rate over the whole rest so far is one
+measurement whose variance knows a standing wearer sways.
 
 The rest detector calls a sample still when the rates and the specific force stay close to
-their low-passes; a body that turns slowly and steadily (settling after a stop, a pelvis sensor
-whose x axis is vertical: the turn is about that axis and the accelerometer sees nothing) passes
-it, and sample by sample its turn rate was taken as gyro bias: on the simulator's stop-go seed 4
-a 0.73 s settling turn of 1.3 deg/s moved the pelvis bias by 0.46 deg/s and its heading drifted
-15 deg over the next 35 s. Now every rest_block_s of rest (and the rest's last part) is checked
-as one measurement: its mean rate against the bias it started from, within 3 sigma of the bias's
-variance, the gyro noise and a standing wearer's own mean rate (rest_sway_rad_s * 1 s / T).
+their low-passes; a body that turns slowly and steadily (settling after a stop; a pelvis sensor
+whose x axis is vertical turns about that axis and the accelerometer sees nothing) passes it,
+and sample by sample its turn rate was taken as gyro bias: on the simulator's stop-go seed 4 a
+0.73 s settling turn of 1.3 deg/s moved the pelvis bias by 0.46 deg/s and its heading drifted
+15 deg over the next 35 s. As one measurement of variance gyro noise / n + (rest_sway_rad / T)^2
+a short rest moves the bias little and a long one converges on its mean.
 """
 import math
 from types import SimpleNamespace
@@ -76,57 +75,56 @@ def _bias_err_dps(bias):
     return float(np.max(np.abs(np.degrees(np.asarray(bias, float)) - BIAS_DPS)))
 
 
-SETTLE = [(6.0, "wave"), (4.0, "turn"), (3.0, "still")]   # the rest starts ~3 s after the wave
+# a rest of ~0.8 s inside the turn (the detector needs the wave's low-passes settled and 1.5 s
+# of stillness), then walking again
+SETTLE = [(6.0, "wave"), (3.8, "turn"), (3.0, "wave")]
 
 
-def test_a_settling_turn_is_not_taken_as_bias_by_the_float_filter():
+def test_a_short_settling_rest_moves_the_float_bias_little():
     rec = _rec(3.0, SETTLE)
     f, rest = _float(rec)
     t = rec.t
-    assert rest[(t > 12.2) & (t < 13.0)].all()          # the turn IS a rest to the detector
-    assert f.rest_rejected >= 1
-    assert _bias_err_dps(f.bias) < 0.08, np.degrees(f.bias)       # measured 0.046
-    # sample by sample (the earlier filter) the turn's 1.3 deg/s went into the bias, and the
-    # 3 s still after it took it only partly out (measured 0.26 deg/s left)
-    g, _ = _float(rec, rest_block_s=0.0)
-    assert _bias_err_dps(g.bias) > 0.2, np.degrees(g.bias)
+    assert rest[(t > 12.2) & (t < 12.7)].all()          # the turn IS a rest to the detector
+    # sample by sample (the earlier filter) the turn's 1.3 deg/s went into the bias: 0.57 deg/s
+    # of error; as one measurement weighed against the static start's, 0.26
+    g, _ = _float(rec, rest_window_s=0.0)
+    assert _bias_err_dps(g.bias) > 0.4, np.degrees(g.bias)
+    assert _bias_err_dps(f.bias) < 0.6 * _bias_err_dps(g.bias), np.degrees(f.bias)
 
 
-def test_a_settling_turn_is_not_taken_as_bias_by_the_board_filter():
+def test_the_board_bias_at_rest_follows_the_float_one():
     from host.engines import params
     from shared.aslac.settings import FIELDS
-    rec = _rec(3.0, SETTLE)
     zero = {s: np.zeros(3) for s in SEGS}
     sv = params.settings_values(RATE)
-    _, fl = _board_frames(rec, sv, zero)
-    f, _ = _float(rec)
-    b = np.asarray(fl[0].bias, float) / 2.0 ** 26
-    assert fl[0].rest_rejected == f.rest_rejected
-    assert _bias_err_dps(b) < 0.08 and np.max(np.abs(np.degrees(b - f.bias))) < 0.005
     off = list(sv)
-    off[FIELDS.index("rest_block_us")] = 0
-    _, fl0 = _board_frames(rec, off, zero)
-    assert _bias_err_dps(np.asarray(fl0[0].bias, float) / 2.0 ** 26) > 0.2
+    off[FIELDS.index("rest_window_us")] = 0
+    for rec in (_rec(3.0, SETTLE), _rec(0.3, [(3.0, "wave")], start_rate_dps=4.0)):
+        f, _ = _float(rec)
+        g, _ = _float(rec, rest_window_s=0.0)
+        for values, ref in ((sv, f), (off, g)):
+            _, fl = _board_frames(rec, values, zero)
+            b = np.asarray(fl[0].bias, float) / 2.0 ** 26
+            assert np.max(np.abs(np.degrees(b - np.asarray(ref.bias)))) < 0.01   # 0.007 measured
 
 
 def test_a_short_swaying_start_is_one_weak_measurement():
     # 0.3 s of static start in which the wearer sways at 4 deg/s (marpino-walk's 0.3 s start
-    # read (-3.2, 4.1, 0.4) deg/s): sample by sample the bias became that sway, as one 0.3 s
-    # block it is a measurement of sigma 0.5 deg/s beside the 0.5 deg/s prior, over the gate
+    # read (-3.2, 4.1, 0.4) deg/s): sample by sample the bias became that sway; as one
+    # measurement of 0.3 s its variance, (0.15 deg / 0.3 s)^2, equals the 0.5 deg/s prior's
+    b0 = math.radians(BIAS_DPS[0])
     rec = _rec(0.3, [(3.0, "wave")], start_rate_dps=4.0)
     f, _ = _float(rec)
-    g, _ = _float(rec, rest_block_s=0.0)
+    g, _ = _float(rec, rest_window_s=0.0)
     sway = math.radians(4.0)
-    assert abs(g.bias[0] - math.radians(BIAS_DPS[0]) - sway) < math.radians(0.6)   # taken
-    b0 = math.radians(BIAS_DPS[0])
-    assert abs(f.bias[0] - b0) < abs(g.bias[0] - b0) / 4      # measured 0.6 against 3.8 deg/s
+    assert abs(g.bias[0] - b0 - sway) < math.radians(0.6)         # taken
+    assert abs(f.bias[0] - b0) < 0.6 * abs(g.bias[0] - b0)       # measured 1.7 against 3.8 deg/s
 
 
 def test_a_still_start_gives_the_bias_as_before():
     rec = _rec(3.0, [(2.0, "wave")])
     f, _ = _float(rec)
-    g, _ = _float(rec, rest_block_s=0.0)
-    assert f.rest_rejected == 0
-    # three 1 s blocks with 0.15 deg/s of wearer's own rate each: shrunk towards the prior by
-    # ~3 %, i.e. 0.02 deg/s here, where the per-sample mean is good to 0.01
-    assert _bias_err_dps(f.bias) < 0.04 and _bias_err_dps(g.bias) < 0.02
+    g, _ = _float(rec, rest_window_s=0.0)
+    # 3 s of rest: the wearer's allowance (0.15 deg / 3 s)^2 shrinks the mean towards the prior
+    # by ~1 %, i.e. < 0.01 deg/s here, where the per-sample mean is good to 0.01
+    assert _bias_err_dps(f.bias) < 0.03 and _bias_err_dps(g.bias) < 0.02
