@@ -28,41 +28,32 @@ SEGS = ("pelvis", "thigh", "shank")
 _CACHE = {}
 
 
-def _broad(quick):
-    key = ("broad", quick)
-    if key not in _CACHE:
-        from host.reference.orientation_eval import load_broad, orientation_errors, run_filter
+def _real_set(name, folder, trials, ext, loader, with_t):
+    """{filter: [score per trial]} of a real-IMU set with optical truth, 9D, cached."""
+    if name not in _CACHE:
+        from host.reference import orientation_eval as oe
         out = {f: [] for f in FILTERS}
-        for trial in TRIALS:
-            path = os.path.join(BROAD, trial + ".hdf5")
+        for trial in trials:
+            path = os.path.join(folder, trial + ext)
             if not os.path.exists(path):
-                raise RuntimeError("BROAD trial missing: %s" % path)
-            d = load_broad(path)
+                raise RuntimeError("%s trial missing: %s" % (name, path))
+            d = getattr(oe, loader)(path)
             for f in FILTERS:
-                R = run_filter(f, d["acc"], d["gyr"], d["mag"], d["rate_hz"], d["static_mask"])
-                out[f].append(orientation_errors(R, d["R_true"], d["movement"]))
-        _CACHE[key] = out
-    return _CACHE[key]
+                R = oe.run_filter(f, d["acc"], d["gyr"], d["mag"], d["rate_hz"], d["static_mask"],
+                                  t=d["t"] if with_t else None)
+                out[f].append(oe.orientation_errors(R, d["R_true"], d["movement"]))
+        _CACHE[name] = out
+    return _CACHE[name]
+
+
+def _broad(quick):
+    return _real_set("BROAD", BROAD, TRIALS, ".hdf5", "load_broad", False)
 
 
 def _repoimu(quick):
     """The RepoIMU trials (a hand-held T-stick and the three segments of a pendulum; Vicon
-    truth), 9D, scored over every sample after the still start."""
-    key = ("repoimu", quick)
-    if key not in _CACHE:
-        from host.reference.orientation_eval import load_repoimu, orientation_errors, run_filter
-        out = {f: [] for f in FILTERS}
-        for trial in REPOIMU_TRIALS:
-            path = os.path.join(REPOIMU, trial + ".csv")
-            if not os.path.exists(path):
-                raise RuntimeError("RepoIMU trial missing: %s" % path)
-            d = load_repoimu(path)
-            for f in FILTERS:
-                R = run_filter(f, d["acc"], d["gyr"], d["mag"], d["rate_hz"], d["static_mask"],
-                               t=d["t"])
-                out[f].append(orientation_errors(R, d["R_true"], d["movement"]))
-        _CACHE[key] = out
-    return _CACHE[key]
+    truth), scored over every sample after the still start; ours gets the time stamps."""
+    return _real_set("RepoIMU", REPOIMU, REPOIMU_TRIALS, ".csv", "load_repoimu", True)
 
 
 def _sim_runs(quick):
