@@ -89,11 +89,16 @@ def path_length(t, v):
     return float(np.sum(0.5 * (sp[1:] + sp[:-1]) * np.diff(t)))
 
 
+def position_rows(truth):
+    """Rows of the truth with a position and a velocity (NaN rows are unavailable)."""
+    return np.all(np.isfinite(truth.p), axis=1) & np.all(np.isfinite(truth.v), axis=1)
+
+
 def aligned(est, truth):
     """Estimate resampled on the truth's times and aligned: dict with t, p, v, (p_naive, v_naive)
     and the truth arrays, plus yaw_deg and the translation."""
     t = truth.t
-    finite = np.all(np.isfinite(truth.p), axis=1) & np.all(np.isfinite(truth.v), axis=1)
+    finite = position_rows(truth)
     keep = (t >= est["t"][0]) & (t <= est["t"][-1]) & finite      # NaN truth = unavailable
     if finite.sum() < 2:
         raise ValueError("the truth has no position and velocity (px..vz NaN in %d of %d rows)"
@@ -194,8 +199,7 @@ def main(argv=None):
         except NotAPathFile as e:
             print("evaluate: note: no known path read: %s" % e, file=sys.stderr)
             known = None
-        positions = np.sum(np.all(np.isfinite(truth.p), axis=1)
-                           & np.all(np.isfinite(truth.v), axis=1)) >= 2
+        positions = position_rows(truth).sum() >= 2
         if positions or known is None:
             try:
                 r, A = evaluate(est, truth)

@@ -96,7 +96,7 @@ def read_path(truth_csv):
     return out
 
 
-def _at(t, x, when):
+def at_time(t, x, when):
     """x (N, k) linearly interpolated at time `when` (clamped to t's span)."""
     return np.array([np.interp(when, t, x[:, j]) for j in range(x.shape[1])])
 
@@ -132,13 +132,13 @@ def score_path(est, truth, known):
     r["path_known_distance_m"] = known_d
     r["path_distance_error_pct"] = (100.0 * (r["path_distance_m"] - known_d) / known_d
                                     if known_d else None)
-    net = float(np.hypot(*(_at(t, p, b) - _at(t, p, a))))
+    net = float(np.hypot(*(at_time(t, p, b) - at_time(t, p, a))))
     r["path_net_m"] = net
     ret = known["start_equals_end"]
     r["path_return_error_m"] = net if ret else None
     r["path_return_error_pct"] = 100.0 * net / known_d if ret and known_d else None
     for i, (la, lb, dist) in enumerate(known["legs"], 1):
-        d = float(np.hypot(*(_at(t, p, min(lb, t[-1])) - _at(t, p, max(la, t[0])))))
+        d = float(np.hypot(*(at_time(t, p, min(lb, t[-1])) - at_time(t, p, max(la, t[0])))))
         r["path_leg%d_error_pct" % i] = 100.0 * (d - dist) / dist
     tt = np.asarray(truth.t, float)
     still = np.all(np.isfinite(truth.v), axis=1) & np.all(truth.v == 0.0, axis=1)

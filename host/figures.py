@@ -86,7 +86,7 @@ def draw_path(est, known, out_dir):
     [path]."""
     import numpy as np
 
-    from host.evaluate_path import walk_window
+    from host.evaluate_path import at_time, walk_window
     os.makedirs(out_dir, exist_ok=True)
     t = np.asarray(est["t"], float)
     p = np.column_stack([est["px"], est["py"]])
@@ -94,8 +94,8 @@ def draw_path(est, known, out_dir):
     a, b = walk_window(known, t)
     legs = known["legs"]
     to = legs[0][1] if legs else b               # the first straight ends here
-    q = p - np.array([np.interp(a, t, p[:, i]) for i in range(2)])
-    d = np.array([np.interp(to, t, q[:, i]) for i in range(2)])
+    q = p - at_time(t, p, a)
+    d = at_time(t, q, to)
     ang = np.arctan2(d[1], d[0]) if np.hypot(*d) > 1e-6 else 0.0
     c, s_ = np.cos(-ang), np.sin(-ang)
     q = q @ np.array([[c, s_], [-s_, c]])

@@ -82,8 +82,8 @@ def _progress_printer(stream, min_interval_s=0.5):
 
 def input_warnings(rec):
     """Lines saying which IMUs moved in the declared static start (quality.static_start_motion:
-    the filters take the gyro bias there) and which are an importer's placeholders; the estimate
-    still runs."""
+    the filters take their first inclination and gyro bias there) and which are an importer's
+    placeholders; the estimate still runs."""
     from host.reference.quality import STATIC_TILT_MAX_DEG, static_start_motion
     static_s = float(rec.meta.get("static_s", 0.0))
     out = []

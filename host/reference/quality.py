@@ -108,11 +108,12 @@ STATIC_END_S = 0.1            # the gravity direction is the mean over this much
 def static_start_motion(acc, static_s, rate_hz, max_tilt_deg=STATIC_TILT_MAX_DEG):
     """Degrees the gravity direction turned in the sensor frame between the first and the last
     STATIC_END_S of the declared static start, if more than max_tilt_deg; else None (also when
-    the static start is too short to tell). The orientation filter takes the gyro bias from the
-    static start as if nothing moved: a body that tilts there (a wearer swaying, stepping off a
-    box) gives a bias that is its motion, and a tilted frame afterwards (the marpino-walk back
-    sensor: 1.5 deg in 0.3 s, a 4 deg/s "bias", its inclination 15 deg off after 8 s;
-    docs/float-reference-changes.md section 16). A rotation about gravity is not seen."""
+    the static start is too short to tell). The orientation filter takes its first inclination
+    and gyro bias from the static start: a body that tilts there (a wearer swaying, stepping off
+    a box) puts its motion into them (the marpino-walk back sensor: 1.5 deg in 0.3 s, a 4 deg/s
+    "bias" sample by sample, its inclination 15 deg off after 8 s; the rest measurement now
+    weighs a short start as a swaying one; docs/float-reference-changes.md sections 16-17). A
+    rotation about gravity is not seen."""
     n = int(round(static_s * rate_hz))
     m = max(1, int(round(STATIC_END_S * rate_hz)))
     a = np.asarray(acc, dtype=float)[:n]
