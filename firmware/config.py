@@ -10,7 +10,7 @@ Keys for config_get / config_set (the command's 8-bit key id):
   10..13    body: thigh_mm, shank_mm, ankle_height_mm, hip_offset_mm
   20..28    mount: sensor * 3 + (roll, pitch, yaw), mrad
   100..     shared.aslac Settings values (FIELDS order), computed on the host
-  200..     shared.aslac Calibration values (FIELDS order), computed on the host
+  210..     shared.aslac Calibration values (FIELDS order), computed on the host
 Settings and calibration are all-or-nothing: the estimator uses them only when every value has
 been set (`aslac_ready()`), until then `state` says `initialising` and carries zeros.
 """
@@ -23,8 +23,8 @@ SCHEMA_VERSION = 1
 SMALL = 1073741823          # |value| limit of config_set (small ints on MicroPython)
 SETTINGS_KEY0 = CONFIG_KEY_SETTINGS0     # (shared/protocol/schema.py declares the key map)
 CALIBRATION_KEY0 = CONFIG_KEY_CALIBRATION0
-N_SETTINGS = 100            # key room (100..199, 200..255); the real counts come from shared.aslac
-N_CALIBRATION = 56
+N_SETTINGS = 110            # key room (100..209, 210..255); the real counts come from shared.aslac
+N_CALIBRATION = 46
 
 NACK_BAD_ARG = 2            # shared.protocol NACK codes used here (schema.ENUM_TABLE)
 NACK_STORAGE = 8

@@ -15,7 +15,7 @@ Steps and the commands of shared.protocol (schema.OP_TABLE) each one sends:
           contact (FSR thresholds learnt)
   write   the board's filter: config_set of every filter setting (keys 100.., the float
           reference's defaults at the board's rate, host.engines.params.settings_values) and
-          every calibration value (keys 200.., host.engines.params.calibration_values of the
+          every calibration value (keys 210.., host.engines.params.calibration_values of the
           calibration recording: mounts, lengths, gravity, heading offsets, hard iron), at most
           WRITE_WINDOW outstanding; then set_mount(sensor, roll, pitch, yaw mrad) per IMU and
           set_body(mm) (kept in the config for people and tools; the filter runs on the values

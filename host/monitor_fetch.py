@@ -3,7 +3,7 @@
 A board whose filter is off (its load guard shed it, or a build without one) streams raw packets
 and zero states; the monitor can step the same filter on the raw packets (host.monitor_estimate)
 if it has the filter's integer settings and calibration. The device holds them (config keys
-100.. = shared.aslac Settings values, 200.. = Calibration values, in FIELDS order;
+100.. = shared.aslac Settings values, 210.. = Calibration values, in FIELDS order;
 firmware/config.py), so the monitor asks for each with `config_get` instead of needing the file:
 
     fetch = ConfigFetch(channel.send)     # send(op name, *args) -> command seq or None

@@ -2,8 +2,9 @@
 shared.aslac Settings values from CONFIG_KEY_SETTINGS0 and the Calibration values from
 CONFIG_KEY_CALIBRATION0 with a one-byte key (shared/protocol/schema.py), so a settings field past
 the room would be written over the first calibration value by every host that provisions a board.
-The settings fill their 100 keys since session 10's rest-bias pair: the next field needs the map
-moved (a protocol change), not just appended."""
+The settings filled their 100 keys with session 10's rest-bias pair; session 11 moved the
+calibration keys to 210 (room for 110 settings, 46 calibration values: 38 are used):
+a field past the room needs the map moved again (a protocol change), not just appended."""
 from shared.aslac import calibration, settings
 from shared.protocol.schema import CONFIG_KEY_CALIBRATION0, CONFIG_KEY_SETTINGS0
 

@@ -52,7 +52,7 @@ def test_flow_shows_countdown_progress_result_and_writes_config(demo_session):
     assert all(0.0 < x < 1.0 for x in r["fsr_threshold"])
     assert not [w for w in flow.warnings if "upside" in w]
     ops = [c[0] for c in dev.commands]
-    # config_set only of the filter's values (keys 100.. settings, 200.. calibration, in order),
+    # config_set only of the filter's values (keys 100.. settings, 210.. calibration, in order),
     # never onto the firmware's keys 20..28 (the mounts); it has no FSR threshold keys (its
     # contact detector learns each sensor's range)
     bv = flow.board_values
@@ -62,7 +62,7 @@ def test_flow_shows_countdown_progress_result_and_writes_config(demo_session):
                                          + ["set_mount"] * 3 + ["set_body", "config_save", "start"])
     keys = [c[2][0] for c in dev.commands if c[0] == "config_set"]
     assert keys == ([100 + i for i in range(len(bv["settings"]))]
-                    + [200 + i for i in range(len(bv["calibration"]))])
+                    + [210 + i for i in range(len(bv["calibration"]))])
     assert [dev.config[k] for k in keys] == list(bv["settings"]) + list(bv["calibration"])
     assert dev.commands[ops.index("calibrate_static")][2][0] == 3
     assert dev.commands[ops.index("set_body")][2][:2] == [round(1000 * rec.meta["body"]["thigh_length_m"]),

@@ -1,5 +1,5 @@
 """The monitor reads the filter's settings and calibration from a board that runs no filter
-(host/monitor_fetch.py, config_get of keys 100.. and 200..) and shows the host estimate without a
+(host/monitor_fetch.py, config_get of keys 100.. and 210..) and shows the host estimate without a
 config file: the same estimate, sample for sample, as with --filter-config, though the values
 arrive after the board shed its filter (the raw frames since the start are replayed)."""
 import numpy as np
@@ -60,7 +60,7 @@ def test_the_monitor_reads_the_filter_from_the_board_and_shows_the_same_estimate
     # exactly the device's values, and the filter built from them
     v = dev.cfg.values
     assert [f.values[100 + i] for i in range(f.n_settings)] == v["aslac_settings"]
-    assert [f.values[200 + i] for i in range(f.n_calibration)] == v["aslac_calibration"]
+    assert [f.values[210 + i] for i in range(f.n_calibration)] == v["aslac_calibration"]
     assert w.host_filter.source == "device virtual" and "host estimate" in w.health_text()
     # the same run watched with the config file: the host estimate from the same start
     _, link, cfg = _run_again(tmp_path)
@@ -114,7 +114,7 @@ def test_the_fetch_keeps_a_window_resends_and_gives_up_with_the_reason():
     sent = _Sent()
     f = ConfigFetch(sent, now=lambda: now[0], n_settings=3, n_calibration=2)
     f.step()
-    assert [c[2] for c in sent.cmds] == [100, 101, 102, 200, 201][:WINDOW]
+    assert [c[2] for c in sent.cmds] == [100, 101, 102, 210, 211][:WINDOW]
     for seq, _, key in list(sent.cmds):
         if key != 101:
             f.on_frame(_reply("ack", seq, key * 10))

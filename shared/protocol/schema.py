@@ -212,6 +212,6 @@ OP_TABLE = (
 
 # config_get / config_set key ids of the filter's integer values (firmware/config.py holds them,
 # host.monitor_fetch reads them): shared.aslac Settings values in FIELDS order from this key
-# (room for 100), Calibration values from the next (room for 56, up to key 255)
+# (room for 110), Calibration values from the next (room for 46, up to key 255)
 CONFIG_KEY_SETTINGS0 = 100
-CONFIG_KEY_CALIBRATION0 = 200
+CONFIG_KEY_CALIBRATION0 = 210
