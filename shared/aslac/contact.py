@@ -73,17 +73,20 @@ class Contact:
         if gn.gap:
             fk |= FSR_GAP
         same = True
+        most = 0
         last = self.last
         for i in range(4):
             if raw[at + i] != last[i]:
                 same = False
+            if raw[at + i] > most:
+                most = raw[at + i]
             last[i] = raw[at + i]
-        if same:
+        if same and most > s.min_range_c:      # all unloaded is just a foot in the air
             if self.frozen_us < _CAP:
                 self.frozen_us += dt
         else:
             self.frozen_us = 0
-        if self.frozen_us >= s.frozen_us:
+        if self.frozen_us >= s.fsr_frozen_us:
             fk |= FSR_FROZEN
         ks = gn.k_smooth if self.started else 0x3FFFFFFF
         kb = gn.k_base
