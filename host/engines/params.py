@@ -130,6 +130,7 @@ def settings_values(rate_hz=100.0, options=None):
         "smooth_tau_us": int(cp.smooth_tau_s * 1e6), "on_q15": _q(cp.on_frac, 15),
         "off_q15": _q(cp.off_frac, 15), "min_range_c": int(round(cp.min_range * 65535)),
         "fsr_frozen_us": int(round(cp.frozen_s * 1e6)),
+        "hallux_on_q15": _q(cp.hallux_on_frac, 15),
         "init_range_c": int(round(cp.init_range * 65535)),
         "baseline_tau_us": int(cp.baseline_tau_s * 1e6), "loaded_tau_us": int(cp.loaded_tau_s * 1e6),
         "flat_min_us": int(round(cp.flat_min_s * 1e6)), "stuck_us": int(round(cp.stuck_s * 1e6)),

@@ -22,6 +22,14 @@ adaptive thresholds, causally, sample by sample:
             while loaded; starts at baseline + init_range, learnt in the static standing period.
   on / off  baseline + on_frac / off_frac of (level - baseline), at least min_range apart:
             hysteresis, a loaded sensor unloads below `off`, an unloaded one loads above `on`.
+            The hallux loads above hallux_on_frac (0.12, twice off_frac) instead: its loaded
+            level is its push-off peak, and while the foot is flat it carries a small part of
+            it. On the real heel / toe cells of marpino-walk (the product's sensor set; no
+            midfoot or met 1 sensor) the toe reads 10-30 % of its push-off peak in the 0.1-0.3 s
+            before the heel lets go, so at on_frac (25 %) two of five strides of the 5 m walk
+            had no foot flat at all and the walk came out 8.3 m long; at 12 % every stride has
+            one and it is 5.8 m (docs/float-reference-changes.md section 18). The simulator's
+            hallux loads only once the heel has risen, so nothing changes there.
 Heel = fsr_heel; forefoot = any of fsr_mid, fsr_meta, fsr_toe. Phase: heel only -> 1, heel and
 forefoot -> 2, forefoot only -> 3, none -> 0. `flat` = phase 2 held for flat_min_s (the
 foot-slap transient after forefoot contact is skipped), optionally with the shank rate below
@@ -71,6 +79,8 @@ class ContactParams:
     smooth_tau_s: float = 0.005         # first-order smoothing of each FSR before thresholds
     on_frac: float = 0.25               # load threshold, fraction of (level - baseline)
     off_frac: float = 0.06              # unload threshold (hysteresis)
+    hallux_on_frac: float = 0.12        # the hallux's load threshold (see the module
+    #   docstring: it carries a small part of its push-off peak while the foot is flat)
     min_range: float = 0.03             # smallest level - baseline span
     init_range: float = 0.15            # initial level above baseline before any load is seen
     baseline_tau_s: float = 2.0
@@ -138,6 +148,7 @@ def detect_contact(fsr, rate_hz, static_mask=None, params=None, t=None, gyr_shan
     flags = np.zeros(n, dtype=np.int64)
 
     nominal = 1.0 / rate_hz
+    on_frac = [p.on_frac, p.on_frac, p.on_frac, p.hallux_on_frac]   # heel, mid, met 1, hallux
     base = [0.0] * 4
     level = [p.init_range] * 4
     smooth = [0.0] * 4
@@ -175,7 +186,7 @@ def detect_contact(fsr, rate_hz, static_mask=None, params=None, t=None, gyr_shan
             if not math.isfinite(xi):
                 fk |= FSR_BAD_INPUT
                 span = max(level[i] - base[i], p.min_range)
-                on_out[k, i] = base[i] + p.on_frac * span
+                on_out[k, i] = base[i] + on_frac[i] * span
                 off_out[k, i] = base[i] + p.off_frac * span
                 continue
             if xi >= p.saturation:
@@ -195,7 +206,7 @@ def detect_contact(fsr, rate_hz, static_mask=None, params=None, t=None, gyr_shan
                 # others). At its loaded level it is a short, left to _Evidence.
                 base[i] = s
                 span = max(level[i] - base[i], p.min_range)
-            on = base[i] + p.on_frac * span
+            on = base[i] + on_frac[i] * span
             off = base[i] + p.off_frac * span
             if loaded[i]:
                 if s < off:

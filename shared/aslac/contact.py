@@ -7,7 +7,8 @@
 
 Per-sensor adaptive thresholds with hysteresis as the float reference: smoothed signal,
 baseline (unloaded level) and level (loaded level) in counts Q8 (65535 * 2^8 < 2^24), load
-threshold on = base + on_frac * span, unload threshold off = base + off_frac * span. Phase
+threshold on = base + on_frac * span (the hallux: hallux_on_frac, its loaded level is its
+push-off peak), unload threshold off = base + off_frac * span. Phase
 0 swing, 1 heel strike, 2 foot flat, 3 heel rise; flat = phase 2 held for flat_min_us (or the
 declared static start while the insole is loaded). A sensor stuck loaded while the others
 cycle learns its offset as baseline (stuck_us), and so does one loaded for stuck_us while the
@@ -125,7 +126,7 @@ class Contact:
                 span = level[i] - sm
                 if span < min_range:
                     span = min_range
-            on = base[i] + mul(s.on_q15, span, 15)
+            on = base[i] + mul(s.hallux_on_q15 if i == 3 else s.on_q15, span, 15)
             if loaded[i]:
                 if sm < base[i] + mul(s.off_q15, span, 15):
                     loaded[i] = False

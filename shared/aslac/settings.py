@@ -83,6 +83,9 @@ FIELDS = (
     # contact: identical readings of a loaded insole this long are a frozen insole (frozen_us
     # is the IMUs')
     "fsr_frozen_us",
+    # contact: the hallux's load threshold, fraction of its (level - baseline) Q15 (on_q15 for
+    # the others): its loaded level is its push-off peak (contact.py)
+    "hallux_on_q15",
 )
 
 
@@ -97,7 +100,7 @@ DEFAULTS_100HZ = (
     230400, 100, 2000000, 1, 1, 2, 1, 10240000, 102400, 1, 2000000, 2145, 2145338, 25, 0, 2,
     42949673, 40960000, 154619, 25600, 209715, 1000000, 50, 4096, 2046, 100000, 512, 1, 1000000,
     3000000, 828504, 530243, 477218588, 2120972, 53024288, 59700, 5970004, 390937, 890, 225,
-    20000000, 42893212, 1000000,
+    20000000, 42893212, 1000000, 3932,
 )
 
 
