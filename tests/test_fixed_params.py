@@ -54,12 +54,13 @@ def test_paper_settings_switch_the_beyond_paper_options_off():
     # bias random walk 0.02 m/s^2/sqrt(s) and initial 0.2 m/s^2, in (mm/s^2)^2 Q8
     assert d["q_bias_q8_s"] == round(20.0 ** 2 * 256) and d["pbb0_q8"] == round(200.0 ** 2 * 256)
     assert (d["still_fix_n"], p["still_fix_n"]) == (25, 0)   # standing still: 0.25 s at 100 Hz
+    assert (d["still_leg_q20"], p["still_leg_q20"]) == (round(512.0 ** 2), 0)   # legs 0.5 rad/s
     assert (d["error_state"], p["error_state"]) == (2, 0)   # "auto" (7 states after a stand), off
     assert (d["huber_q8"], p["huber_q8"]) == (512, 0)       # Huber weight beyond 2 sigma, off
     assert (d["heading_kf"], p["heading_kf"]) == (1, 0)     # heading Kalman filter, first-order
     diff = sorted(f for f in settings.FIELDS if d[f] != p[f])
     assert diff == ["bias_state", "chain_heading", "error_state", "heading_kf", "huber_q8",
-                    "lpp_a_q30", "lpp_b_q30", "still_fix_n"], diff
+                    "lpp_a_q30", "lpp_b_q30", "still_fix_n", "still_leg_q20"], diff
 
 
 def test_hard_iron_is_fitted_like_the_float_default_and_absent_in_paper():

@@ -146,6 +146,9 @@ def settings_values(rate_hz=100.0, options=None):
             max(po.moving_start_sigma_m_s, fp.v0_sigma_m_s) ** 2 * 1e6 * 256))),
         "bad_accel_mm_s2": int(round(po.bad_accel_m_s2 * 1000)),
         "still_q20": int(round((po.still_rad_s * 1024) ** 2)),
+        "still_leg_q20": int(round((po.still_leg_rad_s * 1024) ** 2))
+        if po.still_leg_rad_s and po.still_fix_s else 0,
+        "still_leg_var_q8": int(round(po.still_leg_sigma_m_s ** 2 * 1e6 * 256)),
         "sg2_q38": _q(kn.gyro_rad_s ** 2, 38), "so2_q38": _q(kn.orientation_rad ** 2, 38),
         "model_var_q8": int(round(kn.model_m_s ** 2 * 1e6 * 256)),
         "chain_var_mm2": int(round((0.01 * 1000) ** 2)),

@@ -32,6 +32,14 @@ class PipelineOptions:
       than still_rad_s for this long while an FSR is loaded) is a kinematic fix, whatever the
       FSR pattern (a wearer leaning on the forefoot, a heel sensor that reads nothing); in gait
       the thigh never stays that slow for 0.25 s. None: only foot flat and the static start.
+    still_leg_rad_s, still_leg_sigma_m_s: beyond the paper, with still_fix_s: the thigh and the
+      shank slower than still_leg_rad_s for still_fix_s while an FSR is loaded is a fix too,
+      whatever the pelvis does (a wearer settling after a stop with the thigh still turning a
+      little, turning the trunk, leaning: the leg is a nearly still column on a loaded foot, so
+      the hip is nearly still and eq. 5's pelvis term carries any turn of the trunk), its
+      variance widened by still_leg_sigma_m_s^2 per axis (the foot may roll on its loaded part:
+      the ankle then moves up to still_leg_rad_s x ~0.15 m).
+      docs/float-reference-changes.md section 19. None: off.
     chain_reference: "pelvis" or "mean" (chain_heading's reference heading).
     pelvis_tau_acc_s: inclination low-pass time constant of the PELVIS IMU (None = the
       orientation default, 5 s, kept for thigh and shank): the trunk's low-frequency acceleration
@@ -73,7 +81,7 @@ class PipelineOptions:
                  bias_frame="world", still_fix_s=0.25, filter=None,
                  noise=None, progress=None, error_state="auto", error_state_params=None,
                  error_state_min_static_s=1.0, huber_sigma=2.0, heading_kf=True,
-                 fix_window_n=0):
+                 fix_window_n=0, still_leg_rad_s=0.5, still_leg_sigma_m_s=0.075):
         self.bias_mode = bias_mode
         if not isinstance(fix_window_n, int) or not 0 <= fix_window_n <= 10:
             raise ValueError("fix_window_n must be an int 0..10 (samples), not %r" % (fix_window_n,))
@@ -86,6 +94,8 @@ class PipelineOptions:
         self.even_ground = even_ground
         self.static_is_fix = static_is_fix
         self.still_fix_s = still_fix_s
+        self.still_leg_rad_s = still_leg_rad_s
+        self.still_leg_sigma_m_s = still_leg_sigma_m_s
         self.dead_reckoning_s = dead_reckoning_s
         self.still_rad_s = still_rad_s
         self.wobble_weighting = wobble_weighting

@@ -134,7 +134,7 @@ def chain_heading(t, R_seg, tau_s=2.0, reference="pelvis", hold=None):
 
 def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=None,
              length_sigma_m=None, bad=None, flags_in=None, g_m_s2=velocity.G_M_S2,
-             R_pelvis_sensor=None, static_s=0.0):
+             R_pelvis_sensor=None, static_s=0.0, fix_var_m2_s2=None):
     """The A-SLAC core on given segment frames (used by run() and by tests on true frames).
 
     t (N,) s; R_seg {seg: (N,3,3) segment->world, common world frame}; omega {seg: (N,3) world
@@ -142,7 +142,9 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
     flat; lengths {thigh_length_m, shank_length_m, pelvis_to_hip_m}; pelvis_offset_m [x,y,z]
     pelvis sensor from the root in the pelvis frame; bad {seg: {"acc","gyr"}} masks;
     R_pelvis_sensor (N,3,3) pelvis sensor -> world (f_world = R f_sensor), for error_state;
-    static_s: the declared static start (for error_state "auto").
+    static_s: the declared static start (for error_state "auto"); fix_var_m2_s2 (N,) or None:
+    added to the fixes' variance on every axis (run()'s fixes from still legs, whose ankle may
+    roll).
     Returns the column dict (see COLUMNS)."""
     opts = options or PipelineOptions()
     t = np.asarray(t, dtype=float)
@@ -195,6 +197,8 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
     zcov = kinematics.kinematic_velocity_cov(R_seg, om_fix, lengths, opts.noise, length_sigma_m,
                                              rough)
     zvar = velocity.finite_or(np.einsum("nii->ni", zcov), 1.0)
+    if fix_var_m2_s2 is not None:
+        zvar = zvar + np.asarray(fix_var_m2_s2, float).reshape(n, 1)
     fp = opts.filter or velocity.FilterParams(bias_mode=opts.bias_mode,
                                               huber_sigma=opts.huber_sigma)
     if not fix[:max(1, min(n, 10))].all() and fp.v0_sigma_m_s < opts.moving_start_sigma_m_s:
@@ -337,9 +341,17 @@ def run(rec, options=None):
         still = contact.all_still(omega, opts.still_rad_s)
     if opts.static_is_fix:      # declared static start, where every IMU is really still
         fix = fix | (static & still)
+    fix_var = None
     if opts.still_fix_s:        # standing still at any time: every segment still, an FSR loaded
-        fix = fix | contact.still_standing(still, cres.loaded,
-                                           max(1, int(round(opts.still_fix_s * rate))))
+        n_still = max(1, int(round(opts.still_fix_s * rate)))
+        standing = contact.still_standing(still, cres.loaded, n_still)
+        if opts.still_leg_rad_s:    # the legs still on a loaded foot, the trunk free to turn
+            legs = contact.all_still({seg: omega[seg] for seg in ("thigh", "shank")},
+                                     opts.still_leg_rad_s)
+            leaning = contact.still_standing(legs, cres.loaded, n_still) & ~standing & ~fix
+            fix_var = np.where(leaning, float(opts.still_leg_sigma_m_s) ** 2, 0.0)
+            fix = fix | leaning
+        fix = fix | standing
     g = velocity.G_M_S2
     if static.sum() >= max(10, int(0.5 * rate)):   # local gravity as the pelvis sensor sees it
         ok = static & ~bad["pelvis"]["acc"]
@@ -352,7 +364,7 @@ def run(rec, options=None):
     cols = estimate(t, R_seg, omega, f_world, fix, lengths, off, opts,
                     length_sigma_m=sig if isinstance(sig, dict) else None, bad=bad,
                     flags_in=flags, g_m_s2=g, R_pelvis_sensor=R_pelvis_sensor,
-                    static_s=float(rec.meta.get("static_s", 0.0)))
+                    static_s=float(rec.meta.get("static_s", 0.0)), fix_var_m2_s2=fix_var)
     if left:
         for k in ("vy", "py", "vy_naive", "py_naive"):
             cols[k] = -cols[k]

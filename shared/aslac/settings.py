@@ -86,6 +86,10 @@ FIELDS = (
     # contact: the hallux's load threshold, fraction of its (level - baseline) Q15 (on_q15 for
     # the others): its loaded level is its push-off peak (contact.py)
     "hallux_on_q15",
+    # the thigh and shank slower than this (Q20, as still_q20) for still_fix_n samples on a
+    # loaded foot is a fix whatever the pelvis does, its variance widened by still_leg_var_q8
+    # ((mm/s)^2 Q8, as model_var_q8); 0: off
+    "still_leg_q20", "still_leg_var_q8",
 )
 
 
@@ -100,7 +104,7 @@ DEFAULTS_100HZ = (
     230400, 100, 2000000, 1, 1, 2, 1, 10240000, 102400, 1, 2000000, 2145, 2145338, 25, 0, 2,
     42949673, 40960000, 154619, 25600, 209715, 1000000, 50, 4096, 2046, 100000, 512, 1, 1000000,
     3000000, 828504, 530243, 477218588, 2120972, 53024288, 59700, 5970004, 390937, 890, 225,
-    20000000, 42893212, 1000000, 3932,
+    20000000, 42893212, 1000000, 3932, 262144, 1440000,
 )
 
 

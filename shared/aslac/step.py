@@ -108,6 +108,8 @@ class Aslac:
         self.steps = 0
         self.was_flat = False
         self.still_n = 0                # samples standing still with an FSR loaded (<= still_fix_n)
+        self.leg_n = 0                  # samples with the legs still on a loaded foot (same cap)
+        self.leaning = False            # this sample's fix is from still legs alone (wider)
         self.pelvis_was_bad = False     # the sample after a bad pelvis sample is held too (trapezoid)
         self.nominal_q30 = mul(settings.nominal_us, 70368744, 16)   # the sample period, s Q30
         self.contact_bits = 0
@@ -123,6 +125,10 @@ class Aslac:
 
     def _still(self, w):
         """True when the world rate w (Q20 rad/s) turns slower than still_rad_s."""
+        return self._slower(w, self.s.still_q20)
+
+    def _slower(self, w, lim_q20):
+        """True when the rate w (Q20 rad/s, any frame) is below sqrt(lim_q20) (Q10 rad/s)."""
         n2 = 0
         for i in range(3):
             x = rshift(w[i], 10)           # Q10 rad/s, clamped so the squares fit
@@ -131,7 +137,7 @@ class Aslac:
             elif x < -16383:
                 x = -16383
             n2 += x * x
-        return n2 < self.s.still_q20
+        return n2 < lim_q20
 
     def step(self, raw, t_us):
         s = self.s
@@ -195,10 +201,21 @@ class Aslac:
         cand = s.static_is_fix and static and not fix
         ld = c.loaded
         # standing still at any time (beyond the paper): an FSR loaded, the pelvis still first
-        stand = (s.still_fix_n > 0 and (ld[0] or ld[1] or ld[2] or ld[3]) and self._still(wp))
+        loaded = ld[0] or ld[1] or ld[2] or ld[3]
+        stand = s.still_fix_n > 0 and loaded and self._still(wp)
         if not stand:
             self.still_n = 0
-        if fix or cand or stand:
+        # the legs still on a loaded foot, the trunk free to turn (beyond the paper; the norm of
+        # the bias-corrected sensor rate is the world rate's)
+        legs = (s.still_fix_n > 0 and s.still_leg_q20 > 0 and loaded
+                and self._slower(self.orient[1].w, s.still_leg_q20)
+                and self._slower(self.orient[2].w, s.still_leg_q20))
+        if not legs:
+            self.leg_n = 0
+        elif self.leg_n < s.still_fix_n:
+            self.leg_n += 1
+        lean = legs and self.leg_n >= s.still_fix_n
+        if fix or cand or stand or lean:
             # thigh and shank frames and world rates: used only by eq. 5 and the still checks
             if ch is not None:
                 ch.apply(self.orient[1].m, self.orient[2].m)
@@ -213,6 +230,9 @@ class Aslac:
                     self.still_n += 1
             if still and (cand or self.still_n >= s.still_fix_n):
                 fix = True
+        self.leaning = lean and not fix
+        if lean:
+            fix = True
         self.flat = fix                 # foot flat, whether or not the fix can be used
         if bad_gyr:
             fix = False
@@ -271,6 +291,9 @@ class Aslac:
             for i in range(3):
                 z[i] = sat29(z[i] + u[i])
                 ch[i] = sat29(self.ak[i] + self.kh[i] + hr[i])
+                if self.leaning:        # the foot may roll on its loaded part
+                    x = zv[i] + s.still_leg_var_q8
+                    zv[i] = x if x < 0x1FFFFFFF else 0x1FFFFFFF
         # eq. 2, 4, 8-13: velocity filter
         vf = self.vel
         extra = 0
