@@ -32,13 +32,13 @@ import time
 
 import numpy as np
 
+from host.reference.options import PAPER
+
 SCENARIO_OF = {"walk": "loop", "jog": "jog", "jump": "jumpwalk", "stand": "stand",
                "stopgo": "stopgo"}
 VARIANTS = {
     "default": {},
-    "paper": {"bias_mode": "window", "chain_heading": False, "mag_hard_iron": False,
-              "pelvis_tau_acc_s": None, "error_state": False, "huber_sigma": 0.0,
-              "heading_kf": False},                                                 # = pipeline.PAPER
+    "paper": dict(PAPER),       # what `host.process --paper` runs (it had no still_fix_s: None)
     "nofinetune": {"bias_mode": "none", "error_state": False},
     "nochain": {"chain_heading": False},
     "nomagcal": {"mag_hard_iron": False},
