@@ -140,7 +140,9 @@ def main(argv=None):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("recording", help="REC.csv (aslac-recording/1, REC.json beside it)")
     ap.add_argument("--out", required=True, help="estimate CSV to write")
-    ap.add_argument("--engine", default="float", help="float (default); fixed, micropython later")
+    ap.add_argument("--engine", default="float",
+                    help="float (default), fixed or micropython (the board's filter in CPython "
+                         "or in the MicroPython VM)")
     ap.add_argument("--smooth", action="store_true", help="offline RTS smoother (logged data)")
     ap.add_argument("--paper", action="store_true",
                     help="the paper's method exactly (eq. 12 window, no chain heading)")
