@@ -23,8 +23,9 @@ SCHEMA_VERSION = 1
 SMALL = 1073741823          # |value| limit of config_set (small ints on MicroPython)
 SETTINGS_KEY0 = CONFIG_KEY_SETTINGS0     # (shared/protocol/schema.py declares the key map)
 CALIBRATION_KEY0 = CONFIG_KEY_CALIBRATION0
-N_SETTINGS = 110            # key room (100..209, 210..255); the real counts come from shared.aslac
-N_CALIBRATION = 46
+# key room of each (one-byte keys); the real counts come from shared.aslac
+N_SETTINGS = CALIBRATION_KEY0 - SETTINGS_KEY0
+N_CALIBRATION = 256 - CALIBRATION_KEY0
 
 NACK_BAD_ARG = 2            # shared.protocol NACK codes used here (schema.ENUM_TABLE)
 NACK_STORAGE = 8
