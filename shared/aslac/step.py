@@ -109,7 +109,6 @@ class Aslac:
         self.was_flat = False
         self.still_n = 0                # samples standing still with an FSR loaded (<= still_fix_n)
         self.leg_n = 0                  # samples with the legs still on a loaded foot (same cap)
-        self.leaning = False            # this sample's fix is from still legs alone (wider)
         self.pelvis_was_bad = False     # the sample after a bad pelvis sample is held too (trapezoid)
         self.nominal_q30 = mul(settings.nominal_us, 70368744, 16)   # the sample period, s Q30
         self.contact_bits = 0
@@ -230,7 +229,7 @@ class Aslac:
                     self.still_n += 1
             if still and (cand or self.still_n >= s.still_fix_n):
                 fix = True
-        self.leaning = lean and not fix
+        wide = lean and not fix         # a fix from the still legs alone: its variance wider
         if lean:
             fix = True
         self.flat = fix                 # foot flat, whether or not the fix can be used
@@ -291,7 +290,7 @@ class Aslac:
             for i in range(3):
                 z[i] = sat29(z[i] + u[i])
                 ch[i] = sat29(self.ak[i] + self.kh[i] + hr[i])
-                if self.leaning:        # the foot may roll on its loaded part
+                if wide:                # the foot may roll on its loaded part
                     x = zv[i] + s.still_leg_var_q8
                     zv[i] = x if x < 0x1FFFFFFF else 0x1FFFFFFF
         # eq. 2, 4, 8-13: velocity filter
