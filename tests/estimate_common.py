@@ -1,5 +1,6 @@
 """Shared set-up for the estimate-level tests: a simulated wearer, an edited copy of a recording
-(faults injected, samples dropped), both engines over it, the horizontal velocity error."""
+(faults injected, samples dropped), both engines over it, the horizontal velocity error, and
+the board's contact detector alone over an insole."""
 import copy
 
 import numpy as np
@@ -38,3 +39,22 @@ def horizontal_error(cols, truth):
     """(t from start, horizontal velocity error m/s) against the aligned truth."""
     a = evaluate.aligned(cols, truth)
     return a["t"] - a["t"][0], np.linalg.norm((a["v"] - a["v_true"])[:, :2], axis=1)
+
+
+def board_contact(fsr, static, rate_hz, values=None):
+    """(flags, flat) per sample of the board's contact detector (shared.aslac.contact) over FSR
+    fractions (N,4) heel, mid, met 1, hallux and the static mask; values: the settings
+    (default host.engines.params.settings_values(rate_hz))."""
+    from host.engines.params import settings_values
+    from shared.aslac.contact import Contact
+    from shared.aslac.settings import Gains, Settings
+    s = Settings(settings_values(rate_hz) if values is None else values)
+    gn = Gains()
+    gn.update(s, int(1e6 / rate_hz))
+    c = Contact(s)
+    flags, flat = [], []
+    for k, row in enumerate(np.round(np.clip(fsr, 0, 1) * 65535).astype(int).tolist()):
+        c.update(row, 0, bool(static[k]), gn)
+        flags.append(c.flags)
+        flat.append(c.flat)
+    return np.asarray(flags), np.asarray(flat)

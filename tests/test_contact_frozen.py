@@ -8,24 +8,9 @@ the float (found by tests/test_contact_hallux.py's made-up insole)."""
 import numpy as np
 
 from host.reference import contact
+from tests.estimate_common import board_contact
 
 RATE = 100.0
-
-
-def _board(fsr, static):
-    from host.engines.params import settings_values
-    from shared.aslac.contact import Contact
-    from shared.aslac.settings import Gains, Settings
-    s = Settings(settings_values(RATE))
-    gn = Gains()
-    gn.update(s, int(1e6 / RATE))
-    c = Contact(s)
-    flags, flat = [], []
-    for k, row in enumerate(np.round(np.clip(fsr, 0, 1) * 65535).astype(int).tolist()):
-        c.update(row, 0, bool(static[k]), gn)
-        flags.append(c.flags)
-        flat.append(c.flat)
-    return np.asarray(flags), np.asarray(flat)
 
 
 def test_frozen_after_frozen_s_in_both_engines_and_not_in_the_air():
@@ -44,7 +29,7 @@ def test_frozen_after_frozen_s_in_both_engines_and_not_in_the_air():
     assert not frozen[:100].any() and frozen[100:200].all() and not frozen[200:].any()
     assert ref.flat[:100].all() and not ref.flat[100:200].any()
     from shared.aslac.contact import FSR_FROZEN
-    bflags, bflat = _board(fsr, static)
+    bflags, bflat = board_contact(fsr, static, RATE)
     assert np.array_equal((bflags & FSR_FROZEN) != 0, frozen), np.flatnonzero(
         ((bflags & FSR_FROZEN) != 0) != frozen)[:5]
     assert np.array_equal(bflat, ref.flat)

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from host.reference import contact
+from tests.estimate_common import board_contact
 
 RATE = 100.0
 STRIDE = 110            # samples per stride (1.1 s)
@@ -48,21 +49,11 @@ def _flat_per_stride(flat):
 
 def _board_flat(fsr, static, hallux_q15=None):
     from host.engines.params import settings_values
-    from shared.aslac.contact import Contact
-    from shared.aslac.settings import FIELDS, Gains, Settings
+    from shared.aslac.settings import FIELDS
     v = settings_values(RATE)
     if hallux_q15 is not None:
         v[FIELDS.index("hallux_on_q15")] = hallux_q15
-    s = Settings(v)
-    gn = Gains()
-    gn.update(s, int(1e6 / RATE))
-    c = Contact(s)
-    counts = np.round(np.clip(fsr, 0, 1) * 65535).astype(int).tolist()
-    out = []
-    for k, row in enumerate(counts):
-        c.update(row, 0, bool(static[k]), gn)
-        out.append(c.flat)
-    return np.asarray(out)
+    return board_contact(fsr, static, RATE, v)[1]
 
 
 def test_a_hallux_that_loads_while_the_heel_is_down_makes_a_foot_flat():
