@@ -25,10 +25,18 @@ def _env():
     return env
 
 
+def _ctrl_c_as_in_a_terminal():
+    """A shell starts background jobs with SIGINT ignored and the child inherits that (Python then
+    installs no KeyboardInterrupt), so a test run started with `make test &` would see the monitor
+    ignore the signal: the child gets the default disposition a terminal's foreground job has."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_monitor_ctrl_c_exits_cleanly_and_closes_the_log(tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "host.monitor", "--demo", "--headless", "--log", str(tmp_path),
                           "--demo-engine", "float", "--demo-device", "stand-in"],
-                         cwd=ROOT, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         cwd=ROOT, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=_ctrl_c_as_in_a_terminal)
     try:
         first = p.stdout.readline()           # a status line: the session is running
         assert "link=up" in first, first + p.stderr.read()
