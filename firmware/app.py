@@ -19,7 +19,7 @@ from firmware.drivers.ads1115 import ADS1115
 from firmware.drivers.lis3mdl import LIS3MDL
 from firmware.drivers.lsm6dsox import LSM6DSOX
 from firmware.health import Health
-from firmware.runtime.estimator import filter_sizes
+from firmware.runtime.estimator import filter_layout, filter_sizes
 from firmware.runtime.loop import Board, Device, free_heap
 from firmware.runtime.sensors import Plan
 from firmware.transport import CdcData, TcpServer, UsbCdc
@@ -167,7 +167,7 @@ def main(name=None):
     except (ImportError, AttributeError):
         pass
     ns, nc = filter_sizes()
-    cfg = Config(CONFIG_PATH, ns, nc)
+    cfg = Config(CONFIG_PATH, ns, nc, layout=filter_layout())
     link = circuitpython_link() if name == "circuitpython" else UsbCdc()
     dev = Device(_plan(buses), [link], clock, cfg, health, board)
     gc.collect()

@@ -7,17 +7,23 @@
 
 Keys for config_get / config_set (the command's 8-bit key id):
   1..8      KEYS below (rates, raw, wifi, TCP port, leg, static seconds)
+  9         read-only: the filter values' layout (shared.aslac.config_layout.LAYOUT_HASH)
   10..13    body: thigh_mm, shank_mm, ankle_height_mm, hip_offset_mm
   20..28    mount: sensor * 3 + (roll, pitch, yaw), mrad
   100..     shared.aslac Settings values (FIELDS order), computed on the host
   210..     shared.aslac Calibration values (FIELDS order), computed on the host
 Settings and calibration are all-or-nothing: the estimator uses them only when every value has
 been set (`aslac_ready()`), until then `state` says `initialising` and carries zeros.
+Layout: config.json stores the layout hash beside the two lists ("aslac_layout"); a file whose
+lists were laid out by another firmware (another hash, or none: written before the hash) loads
+without them (`dropped` says why; the rest of the file is kept), so a firmware update never runs
+the filter on values that moved to other fields. Config(layout=None) checks nothing (tests of
+the file alone).
 """
 import json
 import os
 
-from shared.protocol.schema import CONFIG_KEY_CALIBRATION0, CONFIG_KEY_SETTINGS0
+from shared.protocol.schema import CONFIG_KEY_CALIBRATION0, CONFIG_KEY_FILTER_LAYOUT, CONFIG_KEY_SETTINGS0
 
 SCHEMA_VERSION = 1
 SMALL = 1073741823          # |value| limit of config_set (small ints on MicroPython)
@@ -26,6 +32,7 @@ CALIBRATION_KEY0 = CONFIG_KEY_CALIBRATION0
 # key room of each (one-byte keys); the real counts come from shared.aslac
 N_SETTINGS = CALIBRATION_KEY0 - SETTINGS_KEY0
 N_CALIBRATION = 256 - CALIBRATION_KEY0
+LAYOUT_KEY = CONFIG_KEY_FILTER_LAYOUT
 
 NACK_BAD_ARG = 2            # shared.protocol NACK codes used here (schema.ENUM_TABLE)
 NACK_STORAGE = 8
@@ -96,6 +103,8 @@ def validate(v):
                 return "mount angle %r outside +-%d mrad" % (x, MRAD_PI)
     if not _int_in(v.get("token"), 0, 0xFFFFFFFF):
         return "token %r is not a 32-bit count" % (v.get("token"),)
+    if "aslac_layout" in v and not _int_in(v["aslac_layout"], 0, 0xFFFF):
+        return "aslac_layout %r is not a 16-bit hash" % (v["aslac_layout"],)
     for name, most in (("aslac_settings", N_SETTINGS), ("aslac_calibration", N_CALIBRATION)):
         a = v.get(name)
         if not isinstance(a, list) or len(a) > most:
@@ -109,13 +118,15 @@ def validate(v):
 class Config:
     """The configuration in RAM (`values`), its file, and whether defaults replaced it."""
 
-    def __init__(self, path="/config.json", n_settings=0, n_calibration=0, load=True):
+    def __init__(self, path="/config.json", n_settings=0, n_calibration=0, load=True, layout=None):
         self.path = path
         self.n_settings = n_settings          # len(shared.aslac.settings.FIELDS), 0 if absent
         self.n_calibration = n_calibration
+        self.layout = layout                  # shared.aslac.config_layout.LAYOUT_HASH, 0 if absent
         self.values = defaults()
         self.fallback = 0                     # 1 when the file was missing or corrupt
         self.error = ""
+        self.dropped = ""                     # why the file's filter values were not loaded
         if load:
             self.load()
 
@@ -132,6 +143,15 @@ class Config:
         why = validate(v)
         if why is not None:
             return self._fall_back("%s: %s" % (self.path, why))
+        self.dropped = ""
+        held = v["aslac_settings"] or v["aslac_calibration"]
+        if self.layout is not None and held and v.get("aslac_layout") != self.layout:
+            old = v.get("aslac_layout")
+            self.dropped = ("%s: filter values laid out by another firmware (layout %s, this one "
+                            "0x%04X) not loaded: send settings and calibration again"
+                            % (self.path, "none" if old is None else "0x%04X" % old, self.layout))
+            v["aslac_settings"] = []
+            v["aslac_calibration"] = []
         self.values = v
         self.fallback = 0
         self.error = ""
@@ -146,6 +166,8 @@ class Config:
     def save(self):
         """Write atomically (NAME.tmp, then rename). 0, or NACK storage when flash refused."""
         tmp = self.path + ".tmp"
+        if self.layout is not None:
+            self.values["aslac_layout"] = self.layout
         try:
             with open(tmp, "w") as f:
                 json.dump(self.values, f)
@@ -201,6 +223,8 @@ class Config:
 
     def get_key(self, key):
         """(0, value) or (NACK reason, 0); an unset filter value reads as 0."""
+        if key == LAYOUT_KEY:
+            return 0, self.layout or 0
         slot = self._slot(key)
         if slot is None:
             return NACK_BAD_ARG, 0

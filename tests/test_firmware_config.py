@@ -69,6 +69,54 @@ def test_key_bounds_and_unknown_keys():
     assert c.sample_hz == 100
 
 
+def test_the_filter_layout_is_read_only_saved_and_checked_at_load(tmp_path):
+    """Key 9 answers the firmware's layout hash and cannot be set; save() stores it beside the
+    two lists; a file whose lists carry another layout (or none: written before the hash) loads
+    without them, every other value kept, and `dropped` names both layouts."""
+    p = str(tmp_path / "config.json")
+    c = fc.Config(p, 3, 2, layout=0x1234)
+    assert c.get_key(fc.LAYOUT_KEY) == (0, 0x1234)
+    assert c.set_key(fc.LAYOUT_KEY, 0x1234) == fc.NACK_BAD_ARG
+    for i, x in enumerate((7, 8, 9, 4, 5)):
+        key = fc.SETTINGS_KEY0 + i if i < 3 else fc.CALIBRATION_KEY0 + i - 3
+        assert c.set_key(key, x) == 0
+    assert c.set_key(1, 120) == 0 and c.save() == 0
+    with open(p) as f:
+        assert json.load(f)["aslac_layout"] == 0x1234
+    same = fc.Config(p, 3, 2, layout=0x1234)
+    assert same.aslac_ready() and same.dropped == "" and same.values == c.values
+    other = fc.Config(p, 3, 2, layout=0x4321)
+    assert other.fallback == 0 and not other.aslac_ready()
+    assert other.values["aslac_settings"] == [] and other.values["aslac_calibration"] == []
+    assert other.values["sample_hz"] == 120                         # the rest of the file kept
+    assert "layout 0x1234, this one 0x4321" in other.dropped
+    v = json.loads(open(p).read())
+    del v["aslac_layout"]                                           # an older firmware's file
+    with open(p, "w") as f:
+        json.dump(v, f)
+    old = fc.Config(p, 3, 2, layout=0x1234)
+    assert not old.aslac_ready() and "layout none, this one 0x1234" in old.dropped
+    assert fc.Config(p, 3, 2).aslac_ready()                         # layout=None: not checked
+    v["aslac_layout"] = 70000
+    with open(p, "w") as f:
+        json.dump(v, f)
+    bad = fc.Config(p, 3, 2, layout=0x1234)
+    assert bad.fallback == 1 and "aslac_layout 70000 is not a 16-bit hash" in bad.error
+
+
+def test_the_layout_hash_covers_every_field_name_in_order(monkeypatch):
+    """Two FIELDS orders of the same count (what the wire's SCHEMA_HASH does not see) give two
+    layouts; the text is the key bases and the names, in order."""
+    from shared.aslac import config_layout, settings
+    text = config_layout.canonical_text()
+    assert text.startswith("aslac-config-layout/1|S%d:%s," % (fc.SETTINGS_KEY0, settings.FIELDS[0]))
+    assert "|C%d:" % fc.CALIBRATION_KEY0 in text
+    assert config_layout.layout_hash() == config_layout.LAYOUT_HASH
+    swapped = (settings.FIELDS[1], settings.FIELDS[0]) + tuple(settings.FIELDS[2:])
+    monkeypatch.setattr(settings, "FIELDS", swapped)
+    assert config_layout.layout_hash() != config_layout.LAYOUT_HASH
+
+
 def test_save_failure_is_a_storage_nack(tmp_path):
     c = fc.Config(str(tmp_path / "no_such_dir" / "config.json"))
     assert c.save() == fc.NACK_STORAGE and "saving" in c.error

@@ -60,6 +60,8 @@ def device_config(rec, raw=False, autostart=True, with_filter=True):
         from host.engines import params
         c["aslac_settings"] = params.settings_values(float(rec.meta["rate_hz"]))
         c["aslac_calibration"] = params.calibration_values(rec)
+        from shared.aslac.config_layout import LAYOUT_HASH
+        c["aslac_layout"] = LAYOUT_HASH          # the lists' layout (firmware/config.py checks it)
     return c
 
 

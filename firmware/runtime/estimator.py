@@ -50,6 +50,15 @@ def filter_sizes():
     return len(m[0].FIELDS), len(m[1].FIELDS)
 
 
+def filter_layout():
+    """shared.aslac.config_layout.LAYOUT_HASH, 0 when shared.aslac is absent."""
+    try:
+        from shared.aslac.config_layout import LAYOUT_HASH
+        return LAYOUT_HASH
+    except ImportError:
+        return 0
+
+
 class Estimator:
     def __init__(self, cfg, enc, ticks_us=None):
         self.cfg = cfg

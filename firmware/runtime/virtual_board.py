@@ -15,7 +15,7 @@ from firmware.drivers.ads1115 import ADS1115
 from firmware.drivers.lis3mdl import LIS3MDL
 from firmware.drivers.lsm6dsox import LSM6DSOX
 from firmware.health import Health
-from firmware.runtime.estimator import filter_sizes
+from firmware.runtime.estimator import filter_layout, filter_sizes
 from firmware.runtime.loop import Board, Device, free_heap
 from firmware.runtime.sensors import Plan
 
@@ -137,7 +137,7 @@ def build(source, cfg_path, links, i2c_front=None, board=None, battery_mv=3900, 
         rig.clock.set(max(0, source.t_us[0] - 2 * step_us) if source.n else 0)
     clock = SimClock(rig.clock)
     ns, nc = filter_sizes()
-    cfg = Config(cfg_path, ns, nc)
+    cfg = Config(cfg_path, ns, nc, layout=filter_layout())
     health = Health(battery=lambda: battery_mv, mem_free=free_heap)
     dev = Device(plan_for(rig, i2c_front), links, clock, cfg, health,
                  board if board is not None else VirtualBoard())

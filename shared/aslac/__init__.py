@@ -7,6 +7,7 @@
 
 settings.py     integer settings and per-step gains (Settings, Gains, lp_gain_q30)
 calibration.py  integer calibration applied by the step (mount vectors, headings, lengths, gravity)
+config_layout.py  LAYOUT_HASH: which Settings / Calibration value sits at which config key
 orientation.py  per-IMU orientation filter (port of host/reference/orientation_filter.py)
 heading.py      its magnetometer heading update (norm and dip rejection, reference relearning)
 contact.py      foot contact from the four FSRs (port of host/reference/contact.py)

@@ -215,3 +215,7 @@ OP_TABLE = (
 # (room for 110), Calibration values from the next (room for 46, up to key 255)
 CONFIG_KEY_SETTINGS0 = 100
 CONFIG_KEY_CALIBRATION0 = 210
+# read-only: the CRC-16 of which Settings and Calibration value sits at which key
+# (shared.aslac.config_layout.LAYOUT_HASH), so a host never reads or writes the filter values
+# of a firmware whose FIELDS differ from its own (0 on a build without the filter)
+CONFIG_KEY_FILTER_LAYOUT = 9
