@@ -27,7 +27,9 @@ import time
 import numpy as np
 
 from host.ptyport import PtyPort
+from shared.aslac.config_layout import LAYOUT_HASH
 from shared.protocol import CONTACT, EVENT, QUALITY, SCHEMA_HASH, Encoder, StreamDecoder, layout
+from shared.protocol.schema import CONFIG_KEY_FILTER_LAYOUT
 from shared.protocol import commands, schema
 
 FW_VERSION = (0, 1, 0)          # reported in hello by the stand-in
@@ -290,8 +292,8 @@ class DemoDevice(PtyPort):
             self.raw_on = name == "raw_on"
         elif name == "config_set":
             self.config[a[0]] = a[1]
-        elif name == "config_get":
-            return self.config.get(a[0], 0)
+        elif name == "config_get":                  # key 9: this build's filter-value layout
+            return LAYOUT_HASH if a[0] == CONFIG_KEY_FILTER_LAYOUT else self.config.get(a[0], 0)
         elif name == "calibrate_static":            # done after a[0] s (the wearer stands)
             self._cal = (1, ts + a[0])
         elif name == "calibrate_walk":              # done after a[0] more right-foot steps

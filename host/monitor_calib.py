@@ -4,6 +4,10 @@
     flow.text()                          # what the calibration panel shows now
 
 Steps and the commands of shared.protocol (schema.OP_TABLE) each one sends:
+  layout  config_get(CONFIG_KEY_FILTER_LAYOUT) first: a board whose filter values are laid out
+          otherwise than this host's (shared.aslac.config_layout.LAYOUT_HASH: another version's
+          FIELDS), or that cannot say (older firmware), fails the flow before the wearer stands,
+          so nothing is written into the wrong fields
   stand   raw_on, calibrate_static(3): countdown on the device clock while the wearer stands;
           the board ends it with the event calibration_done(1), or calibration_failed when a
           gyro moved: the stand is asked again (at most STAND_TRIES times)
@@ -34,8 +38,9 @@ import time
 
 import numpy as np
 
+from shared.aslac.config_layout import LAYOUT_HASH
 from shared.protocol import EVENT, NACK, OP
-from shared.protocol.schema import CONFIG_KEY_CALIBRATION0, CONFIG_KEY_SETTINGS0
+from shared.protocol.schema import CONFIG_KEY_CALIBRATION0, CONFIG_KEY_FILTER_LAYOUT, CONFIG_KEY_SETTINGS0
 
 STILL_S = 3
 WALK_STEPS = 10
@@ -68,6 +73,7 @@ class CalibrationFlow:
         self._n_write = 0
         self.board_values = None     # {"settings": [...], "calibration": [...]} written
         self._board = {}             # the board's calibration events: phase -> "done" / "failed"
+        self._layout_ok = False      # the board's filter-value layout is this host's
         channel.listeners.append(self._on_frame)
 
     def _on_frame(self, f):
@@ -83,8 +89,21 @@ class CalibrationFlow:
             seq = f.get("cmd_seq")
             if seq in self._pending:
                 name = self._pending.pop(seq)[0]
-                if f.name == "nack":
+                if name == "config_get":
+                    self._on_layout(f)
+                elif f.name == "nack":
                     self._fail("%s refused: %s" % (name, NACK.name_of(f.get("reason"))))
+
+    def _on_layout(self, f):
+        if f.name == "nack":
+            return self._fail("the board does not report its filter-value layout (a firmware older "
+                              "than this host): flash this checkout's firmware, nothing written")
+        theirs = f.get("result") & 0xFFFF
+        if theirs != LAYOUT_HASH:
+            return self._fail("the board lays out its filter values otherwise than this host "
+                              "(layout 0x%04X, host 0x%04X): update firmware or host, nothing "
+                              "written" % (theirs, LAYOUT_HASH))
+        self._layout_ok = True
 
     def detach(self):
         """Stop listening to the channel (a finished flow replaced by a new one)."""
@@ -120,6 +139,12 @@ class CalibrationFlow:
             if w.link_state != "up" or w.t_now is None:
                 self.message = "waiting for the device"
                 return
+            self._send("config_get", CONFIG_KEY_FILTER_LAYOUT)
+            self.stage, self.message = "layout", "checking the device's filter layout"
+            return
+        if self.stage == "layout":
+            if not self._layout_ok:
+                return                  # its ack is due (ACK_TIMEOUT_S fails the flow above)
             self._send("raw_on")
             self._stand()
         if self.stage == "stand":
@@ -231,5 +256,5 @@ class CalibrationFlow:
         return "\n".join(lines)
 
 
-_OPS_USED = (OP.raw_on, OP.calibrate_static, OP.calibrate_walk, OP.config_set, OP.set_mount,
-             OP.set_body, OP.config_save, OP.start)   # all in schema.OP_TABLE (import fails loudly if one is renamed)
+_OPS_USED = (OP.raw_on, OP.calibrate_static, OP.calibrate_walk, OP.config_get, OP.config_set,
+             OP.set_mount, OP.set_body, OP.config_save, OP.start)   # all in schema.OP_TABLE (import fails loudly if one is renamed)

@@ -52,6 +52,13 @@ class HostFilter:
         if missing:
             raise ValueError("%s: no %s (the device config holding the filter's settings and "
                              "calibration)" % (path, " or ".join(missing)))
+        from shared.aslac.config_layout import LAYOUT_HASH
+        layout = c.get("aslac_layout")
+        if layout != LAYOUT_HASH:      # the lists' fields are another firmware's (config_layout)
+            raise ValueError("%s: its filter values are laid out %s, this host's are 0x%04X: "
+                             "read the config of a firmware from this checkout"
+                             % (path, "by no layout (a firmware older than the layout hash)"
+                                if layout is None else "as 0x%04X" % layout, LAYOUT_HASH))
         return cls(c["aslac_settings"], c["aslac_calibration"], source=path)
 
     @property

@@ -4,7 +4,11 @@ A board whose filter is off (its load guard shed it, or a build without one) str
 and zero states; the monitor can step the same filter on the raw packets (host.monitor_estimate)
 if it has the filter's integer settings and calibration. The device holds them (config keys
 100.. = shared.aslac Settings values, 210.. = Calibration values, in FIELDS order;
-firmware/config.py), so the monitor asks for each with `config_get` instead of needing the file:
+firmware/config.py), so the monitor asks for each with `config_get` instead of needing the file.
+The first key asked is the layout of those values (CONFIG_KEY_FILTER_LAYOUT, the firmware's
+shared.aslac.config_layout.LAYOUT_HASH): a device whose lists are laid out otherwise than this
+host's (another version's FIELDS), or that cannot say (a firmware older than the key), is not read
+further and `error` says so, instead of values landing in the wrong fields:
 
     fetch = ConfigFetch(channel.send)     # send(op name, *args) -> command seq or None
     fetch.step()                          # each poll: send / resend what is due
@@ -19,12 +23,14 @@ import time
 
 from host.monitor_estimate import HostFilter
 from shared.aslac.calibration import FIELDS as CAL_FIELDS
+from shared.aslac.config_layout import LAYOUT_HASH
 from shared.aslac.settings import FIELDS as SET_FIELDS
 from shared.protocol import NACK, OP
-from shared.protocol.schema import CONFIG_KEY_CALIBRATION0, CONFIG_KEY_SETTINGS0
+from shared.protocol.schema import CONFIG_KEY_CALIBRATION0, CONFIG_KEY_FILTER_LAYOUT, CONFIG_KEY_SETTINGS0
 
 SETTINGS_KEY0 = CONFIG_KEY_SETTINGS0          # the config key ids (docs/protocol.md)
 CALIBRATION_KEY0 = CONFIG_KEY_CALIBRATION0
+LAYOUT_KEY = CONFIG_KEY_FILTER_LAYOUT
 WINDOW = 8
 TIMEOUT_S = 0.5
 RETRIES = 3
@@ -38,7 +44,8 @@ class ConfigFetch:
         self.n_settings, self.n_calibration = n_settings, n_calibration
         self.keys = ([SETTINGS_KEY0 + i for i in range(n_settings)]
                      + [CALIBRATION_KEY0 + i for i in range(n_calibration)])
-        self.todo = list(self.keys)          # not yet sent (or due again)
+        self.layout_ok = False               # the device's layout key matched ours
+        self.todo = [LAYOUT_KEY]             # not yet sent (or due again); the values after it
         self.pending = {}                    # command seq -> (key, sent at s, tries)
         self.values = {}                     # key -> value read
         self.error = None
@@ -66,7 +73,8 @@ class ConfigFetch:
                                   % (key, tries))
                     return
                 self._send(key, tries + 1)
-        while self.todo and len(self.pending) < WINDOW:
+        window = WINDOW if self.layout_ok else 1    # nothing else until the layout is known
+        while self.todo and len(self.pending) < window:
             self._send(self.todo.pop(0), 1)
 
     def _send(self, key, tries):
@@ -83,6 +91,8 @@ class ConfigFetch:
         if item is None:
             return
         key = item[0]
+        if key == LAYOUT_KEY:
+            return self._on_layout(f)
         if f.name == "nack":
             self.error = ("the device refused config_get %d (%s): it holds fewer filter values "
                           "than this host's filter takes (%d settings, %d calibration)"
@@ -90,6 +100,25 @@ class ConfigFetch:
                              self.n_calibration))
             return
         self.values[key] = f.get("result")
+
+    def _on_layout(self, f):
+        if f.name == "nack":
+            self.error = ("the device does not report its filter-value layout (config_get %d: %s): "
+                          "a firmware older than this host; flash the firmware of this checkout "
+                          "(tools.deploy) so settings and calibration are read into the right "
+                          "fields" % (LAYOUT_KEY, NACK.name_of(f.get("reason"))))
+            return
+        theirs = f.get("result") & 0xFFFF
+        if theirs != LAYOUT_HASH:
+            self.error = ("the device lays out its filter values otherwise than this host "
+                          "(layout 0x%04X, host 0x%04X: another version of shared.aslac "
+                          "settings/calibration FIELDS%s); update the firmware or the host so "
+                          "both come from one checkout"
+                          % (theirs, LAYOUT_HASH, ", or a build without the filter" if not theirs
+                             else ""))
+            return
+        self.layout_ok = True
+        self.todo = list(self.keys)
 
     def host_filter(self, source="device"):
         """The HostFilter of the values read; ValueError naming what is wrong."""

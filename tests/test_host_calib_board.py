@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 
 from host import monitor, session
 from host.monitor_calib import STAND_TRIES, CalibrationFlow
+from shared.aslac.config_layout import LAYOUT_HASH
 from tests.firmware_common import make_device, run_for, walk
 from tests.test_host_monitor_fetch import BoardLink
 from tools.virtual_device import device_config
@@ -63,7 +64,9 @@ def _calibrate(tmp_path, start_s, walk_s=WALK_S, slow=False):
 def test_the_flow_calibrates_the_firmware_and_the_board_keeps_what_it_wrote(tmp_path):
     dev, _, _, flow, shown = _calibrate(tmp_path, 0.0)
     assert flow.stage == "done", flow.message
-    assert shown[1:4] == ["STAND STILL  3", "STAND STILL  2", "STAND STILL  1"]
+    k = shown.index("STAND STILL  3")          # after the board confirmed its filter layout
+    assert "checking the device's filter layout" in shown[:k]
+    assert shown[k:k + 3] == ["STAND STILL  3", "STAND STILL  2", "STAND STILL  1"]
     walked = [int(m.split()[3]) for m in shown if m.startswith("WALK")]
     assert walked[0] == 0 and walked == sorted(walked) and walked[-1] >= 8
     # the board's mounts and body are what the flow computed (mrad / mm), in RAM and on disk
@@ -81,6 +84,7 @@ def test_the_flow_calibrates_the_firmware_and_the_board_keeps_what_it_wrote(tmp_
     bv = flow.board_values
     assert dev.cfg.values["aslac_settings"] == bv["settings"] == saved["aslac_settings"]
     assert dev.cfg.values["aslac_calibration"] == bv["calibration"] == saved["aslac_calibration"]
+    assert saved["aslac_layout"] == LAYOUT_HASH          # the lists' layout, checked at boot
     assert dev.cfg.aslac_ready() and dev.estimator.error == ""
     assert dev.estimator.filter is not None or dev.estimator.shed
     assert flow.message.startswith("written to the board: STAND STILL")
@@ -126,3 +130,23 @@ def test_after_calibrating_a_slow_board_the_monitor_estimates_with_the_values_wr
     assert w.host_filter is not None and w.host_filter is ch.fetch.attached
     assert w.host_filter.cv == flow.board_values["calibration"]
     assert "host estimate" in w.health_text()
+
+
+def test_a_board_of_another_filter_layout_gets_nothing_written(tmp_path):
+    """A firmware whose Settings / Calibration FIELDS differ from this host's (simulated by its
+    layout hash) answers the flow's first command with its own layout: the flow fails before
+    the wearer is asked to stand, and the board keeps what it had."""
+    dev, clock, ch = _bare_board(tmp_path)
+    dev.cfg.layout = LAYOUT_HASH ^ 0x0101
+    flow = CalibrationFlow(ch)
+    for _ in range(50):
+        run_for(dev, clock, 0.02)
+        ch.poll()
+        flow.step()
+        if flow.finished:
+            break
+    assert flow.stage == "failed"
+    assert flow.message.startswith("the board lays out its filter values otherwise than this host "
+                                   "(layout 0x%04X, host 0x%04X)" % (LAYOUT_HASH ^ 0x0101, LAYOUT_HASH))
+    assert not dev.cfg.aslac_ready() and dev.cfg.values["mount"] == [[0, 0, 0]] * 3
+    assert not dev.calibrating

@@ -104,5 +104,13 @@ def test_bad_filter_configs_are_refused_with_the_reason(tmp_path):
     p.write_text("{not json")
     with pytest.raises(ValueError, match="not JSON"):
         HostFilter.from_config(str(p))
+    from shared.aslac.config_layout import LAYOUT_HASH
+    c = {"aslac_settings": [1], "aslac_calibration": [2]}
+    p.write_text(json.dumps(c))                   # an older firmware's file: no layout
+    with pytest.raises(ValueError, match="laid out by no layout .* this host's are 0x%04X" % LAYOUT_HASH):
+        HostFilter.from_config(str(p))
+    p.write_text(json.dumps(dict(c, aslac_layout=LAYOUT_HASH ^ 1)))
+    with pytest.raises(ValueError, match="laid out as 0x%04X" % (LAYOUT_HASH ^ 1)):
+        HostFilter.from_config(str(p))
     with pytest.raises(ValueError, match="settings and .* calibration values"):
         HostFilter([1, 2, 3], [4])

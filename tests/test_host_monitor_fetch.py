@@ -7,7 +7,8 @@ import pytest
 
 from host import monitor
 from host.monitor_estimate import HostFilter
-from host.monitor_fetch import RETRIES, TIMEOUT_S, WINDOW, ConfigFetch
+from host.monitor_fetch import LAYOUT_KEY, RETRIES, TIMEOUT_S, WINDOW, ConfigFetch
+from shared.aslac.config_layout import LAYOUT_HASH
 from shared.protocol import NACK, OP, Encoder, layout, parse_frame
 from tests.firmware_common import make_device, run_for
 from tests.test_firmware_load_guard import _slow
@@ -109,10 +110,18 @@ def _reply(name, seq, value):
     return parse_frame(bytes(Encoder().encode(type_id, 0, [seq, OP.config_get, value])))
 
 
+def _layout_answered(f, sent, value=LAYOUT_HASH, name="ack"):
+    """Step once: only the layout key goes out first; answer it."""
+    f.step()
+    assert [c[2] for c in sent.cmds] == [LAYOUT_KEY]
+    f.on_frame(_reply(name, sent.cmds.pop()[0], value))
+
+
 def test_the_fetch_keeps_a_window_resends_and_gives_up_with_the_reason():
     now = [0.0]
     sent = _Sent()
     f = ConfigFetch(sent, now=lambda: now[0], n_settings=3, n_calibration=2)
+    _layout_answered(f, sent)
     f.step()
     assert [c[2] for c in sent.cmds] == [100, 101, 102, 210, 211][:WINDOW]
     for seq, _, key in list(sent.cmds):
@@ -134,14 +143,33 @@ def test_the_fetch_keeps_a_window_resends_and_gives_up_with_the_reason():
 def test_a_nack_or_a_device_without_filter_values_is_named():
     sent = _Sent()
     f = ConfigFetch(sent, n_settings=2, n_calibration=1)
+    _layout_answered(f, sent)
     f.step()
     f.on_frame(_reply("nack", sent.cmds[1][0], NACK.bad_arg))
     assert "refused config_get 101 (bad_arg)" in f.error
     sent = _Sent()
     f = ConfigFetch(sent, n_settings=2, n_calibration=1)
+    _layout_answered(f, sent)
     f.step()
     for seq, _, key in sent.cmds:           # a board never configured reads 0 for every value
         f.on_frame(_reply("ack", seq, 0))
     assert f.done
     with pytest.raises(ValueError, match="device X holds no filter settings"):
         f.host_filter("device X")
+
+
+def test_a_device_of_another_layout_is_not_read_and_the_reason_names_both():
+    """The layout key goes out alone and first: another version's FIELDS order (same count), a
+    firmware older than the key (nack) and a build without the filter (0) stop the fetch before
+    any value is asked, so none lands in the wrong field."""
+    for value, name, why in ((LAYOUT_HASH ^ 0x1234, "ack", "layout 0x%04X, host 0x%04X"
+                              % (LAYOUT_HASH ^ 0x1234, LAYOUT_HASH)),
+                             (NACK.bad_arg, "nack", "does not report its filter-value layout"),
+                             (0, "ack", "or a build without the filter")):
+        sent = _Sent()
+        f = ConfigFetch(sent, n_settings=2, n_calibration=1)
+        _layout_answered(f, sent, value, name)
+        f.step()
+        assert why in f.error and sent.cmds == [] and not f.done
+        with pytest.raises(ValueError, match="not read"):
+            f.host_filter("device X")
