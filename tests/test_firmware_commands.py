@@ -216,3 +216,26 @@ def test_set_rate_without_matching_filter_settings_runs_initialising(tmp_path):
     assert hello["sample_rate_hz"] == 200 and hello["state_rate_hz"] == 40
     assert "for 100 Hz" in dev.estimator.error
     assert frames_of(link, "state")[-1].get("quality") == 0x80    # initialising: no filter
+
+
+def test_a_config_of_another_filter_layout_boots_without_the_filter_and_says_so(tmp_path):
+    """config.json written by a firmware whose Settings / Calibration FIELDS differ (its layout
+    hash is not ours): the board boots on the rest of the file, runs no filter on values that
+    would land in other fields (state initialising, `started` value 0), sends config_fallback
+    with value 1, and answers its own layout at key 9 for the host to see the mismatch."""
+    from shared.aslac.config_layout import LAYOUT_HASH
+    from tests.firmware_common import _config_json
+    c = json.loads(_config_json(3.0, 4.0, True))
+    assert c["aslac_layout"] == LAYOUT_HASH
+    c["aslac_layout"] = LAYOUT_HASH ^ 0x00FF
+    c["static_ms"] = 2500
+    dev, rig, clock, link, src = make_device(tmp_path, config=json.dumps(c))
+    send(link, "config_get", 9)
+    run_for(dev, clock, 0.3)
+    assert dev.cfg.fallback == 0 and dev.cfg.values["static_ms"] == 2500   # the rest kept
+    assert "layout 0x%04X, this one 0x%04X" % (LAYOUT_HASH ^ 0x00FF, LAYOUT_HASH) in dev.cfg.dropped
+    ev = [(f.get("code"), f.get("value")) for f in frames_of(link, "event")]
+    assert (EVENT.config_fallback, 1) in ev and (EVENT.started, 0) in ev
+    assert dev.estimator.filter is None and frames_of(link, "state")[-1].get("quality") == 0x80
+    r = replies(link)
+    assert r[-1][0] == "ack" and r[-1][1]["result"] == LAYOUT_HASH

@@ -108,6 +108,8 @@ class Device:
         self.event(EVENT.boot, 0, self.board.reset_cause)
         if self.cfg.fallback:
             self.event(EVENT.config_fallback, 0, 0)
+        elif self.cfg.dropped:             # filter values of another layout (firmware/config.py)
+            self.event(EVENT.config_fallback, 0, 1)
         if self.cfg.values["wifi"]:
             self.set_wifi(1)
         if self.cfg.values["autostart"]:

@@ -154,7 +154,7 @@ ENUM_TABLE = (
         ("calibration_failed", 7, "calibration failed; value = NACK reason"),
         ("sensor_lost", 8, "a sensor stopped answering; source = HEALTH bit number"),
         ("sensor_back", 9, "a lost sensor answers again; source = HEALTH bit number"),
-        ("config_fallback", 10, "config missing or corrupt, defaults in use"),
+        ("config_fallback", 10, "config missing or corrupt, defaults in use; value 1: only the filter values were dropped (laid out by another firmware)"),
         ("takeoff", 11, "both feet left the ground (jump)"),
         ("landing", 12, "landing after a flight phase; value = flight time in ms"),
         ("loop_overrun", 13, "a sample period overran; value = overrun in us"),
