@@ -3,7 +3,7 @@
     python -m host.process REC.csv --out OUT.csv --engine float [--smooth] [--paper]
                            [--bias-mode state|window|none] [--[no-]chain-heading]
                            [--sensor-delay-ms MS] [--bias-frame world|pelvis]
-                           [--[no-]error-state] [--fix-window N]
+                           [--[no-]error-state] [--fix-window N] [--static-s S]
 
 Reads an aslac-recording/1 (REC.csv with its REC.json sidecar beside it) and writes one row per
 input sample: t, vx, vy, vz, px, py, pz (root point, world frame, z up, m/s and m), contact,
@@ -11,6 +11,9 @@ speed (horizontal, m/s), the 1-sigma columns sigma_vx..sigma_pz, flags (bits in
 host.reference.pipeline), and the naive integration columns *_naive (figs. 15-16).
 Engines (the ENGINES registry): `float` (host.reference, numpy float64); `fixed` and
 `micropython` (issue 5, host/engines); an engine that is not ready says so clearly.
+Static start: the sidecar's static_s; when it declares none (0), an opening stand found in the
+IMUs (every one still and upright for >= 1 s, host/static_start.py) is taken instead and a note
+says so; --static-s S sets it for this run (0: none), for every engine alike.
 Progress goes to stderr; Ctrl-C stops cleanly with exit status 130.
 """
 import argparse
@@ -107,9 +110,28 @@ def input_warnings(rec):
     return out
 
 
+def static_start(rec, static_s=None, stream=sys.stderr):
+    """Set rec.meta["static_s"] for this run: static_s if given (s >= 0, within the recording),
+    else the sidecar's, or an undeclared opening stand (host/static_start.py) with a note."""
+    from host.recording import RecordingError
+    dur = float(rec.t[-1] - rec.t[0]) if len(rec.t) > 1 else 0.0
+    if static_s is not None:
+        if not (0.0 <= static_s <= dur):
+            raise RecordingError("--static-s %g: outside 0..%.2f s (the recording's duration)"
+                                 % (static_s, dur))
+        rec.meta["static_s"] = float(static_s)
+        return
+    from host.static_start import undeclared_standing_s
+    s, why = undeclared_standing_s(rec)
+    if s is not None:
+        rec.meta["static_s"] = s
+        print("process: note: the sidecar declares no static start, but %s: taking static_s = "
+              "%.2f s (--static-s 0 to run without one)" % (why, s), file=stream)
+
+
 def process(rec_path, out_path, engine="float", smooth=False, bias_mode=None,
             chain_heading=None, quiet=False, stream=sys.stderr, paper=False,
-            sensor_delay_ms=0.0, bias_frame=None, error_state=None, fix_window=0):
+            sensor_delay_ms=0.0, bias_frame=None, error_state=None, fix_window=0, static_s=None):
     """Read rec_path, run the engine, write out_path; returns the column dict."""
     from host.recording import read_recording, write_estimate
     if engine not in ENGINES:
@@ -120,6 +142,7 @@ def process(rec_path, out_path, engine="float", smooth=False, bias_mode=None,
                               bias_frame=bias_frame, error_state=error_state,
                               fix_window=fix_window)
     rec = read_recording(rec_path)
+    static_start(rec, static_s, stream)
     for line in input_warnings(rec):
         print("process: warning: " + line, file=stream)
     progress = None if quiet else _progress_printer(stream)
@@ -168,6 +191,10 @@ def main(argv=None):
                     help="windowed kinematic fixes: eq. 5 from rates averaged over +-N samples, "
                     "the filter N samples behind and predicted forward (beyond the paper, float "
                     "engine only; 0 = off, default)")
+    ap.add_argument("--static-s", type=float, default=None, metavar="S",
+                    help="the static start (s) for this run, instead of the sidecar's; 0: none "
+                    "(default: the sidecar's, or when it declares none an opening stand found "
+                    "in the IMUs)")
     ap.add_argument("--quiet", action="store_true", help="no progress on stderr")
     args = ap.parse_args(argv)
     from host.recording import RecordingError
@@ -175,7 +202,8 @@ def main(argv=None):
         process(args.recording, args.out, args.engine, args.smooth, args.bias_mode,
                 args.chain_heading, args.quiet, paper=args.paper,
                 sensor_delay_ms=args.sensor_delay_ms, bias_frame=args.bias_frame,
-                error_state=args.error_state, fix_window=args.fix_window)
+                error_state=args.error_state, fix_window=args.fix_window,
+                static_s=args.static_s)
     except KeyboardInterrupt:
         print("process: interrupted, %s not written completely" % args.out, file=sys.stderr)
         return 130
