@@ -126,6 +126,8 @@ def main(argv=None):
     out = args.out or (args.recording[:-4] if args.recording.endswith(".csv") else args.recording) + ".compare"
     try:
         rec = read_recording(args.recording)
+        from host import process
+        process.static_start(rec)          # an undeclared opening stand, as host.process takes it
         rows, runs, missing = compare(rec, [n.strip() for n in args.engines.split(",") if n.strip()],
                                       lambda s: print("compare: %s" % s, file=sys.stderr, flush=True))
         plot(rows, runs, missing, out + ".png")
