@@ -27,7 +27,8 @@ CAL = {"heading_pelvis_t28": 0, "heading_thigh_t28": 3000000, "heading_shank_t28
        "hard_shank_x_c": -300, "hard_shank_y_c": 200, "hard_shank_z_c": 10,
        "pelvis_y_x_q14": 0, "pelvis_y_y_q14": 16384, "pelvis_y_z_q14": 0,
        "thigh_y_x_q14": 0, "thigh_y_y_q14": 0, "thigh_y_z_q14": 16384,
-       "shank_y_x_q14": 1600, "shank_y_y_q14": 0, "shank_y_z_q14": 16306}
+       "shank_y_x_q14": 1600, "shank_y_y_q14": 0, "shank_y_z_q14": 16306,
+       "shank_ank_x_um": 27000, "shank_ank_y_um": -265000, "shank_ank_z_um": -50000}
 
 
 def _inputs(n, seed=1):
@@ -97,23 +98,28 @@ def _long_run_counters(a):
     a.steps = 65535
 
 
-def full_scale_run(a, n, seed=1):
+def full_scale_run(a, n, seed=1, no_heel_rise=False):
     """Step `a` through n full-scale samples (the 24 h counters set half way), checking after
-    every step that each state value stays inside the small-int range."""
+    every step that each state value stays inside the small-int range. no_heel_rise: the
+    contact's no-heel-rise mode held on, so the ankle check (shared/aslac/ankle.py) runs on
+    every flat sample."""
     for k, (raw, t) in enumerate(_inputs(n, seed)):
         if k == n // 2:
             _long_run_counters(a)
+        if no_heel_rise:
+            a.contact.same = True
         a.step(raw, t)
         bad = []
         _walk(a, "a", set(), bad)
         assert not bad, (k, bad[:5])
 
 
-@pytest.mark.parametrize("method", ["default", "paper"])
+@pytest.mark.parametrize("method", ["default", "paper", "no heel rise"])
 def test_full_scale_inputs_keep_every_state_value_small(method):
     a = _aslac(_paper_settings() if method == "paper" else None)
-    assert (a.chain is not None) == (method == "default")     # the chain state is walked too
-    full_scale_run(a, 1200)
+    assert (a.chain is not None) == (method != "paper")       # the chain state is walked too
+    full_scale_run(a, 1200, no_heel_rise=method == "no heel rise")
+    assert a.ankle.y_q8 != 0      # the ankle check ran (the random insole also starts it alone)
     # still finite and meaningful: flags name the condition, sigma grew but is capped
     assert a.flags & (4 | 8 | 16)
     assert a.stride.mm[0] > 160000000      # the 24 h position survived (no wrap, no reset)

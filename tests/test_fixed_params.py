@@ -59,8 +59,9 @@ def test_paper_settings_switch_the_beyond_paper_options_off():
     assert (d["huber_q8"], p["huber_q8"]) == (512, 0)       # Huber weight beyond 2 sigma, off
     assert (d["heading_kf"], p["heading_kf"]) == (1, 0)     # heading Kalman filter, first-order
     diff = sorted(f for f in settings.FIELDS if d[f] != p[f])
-    assert diff == ["bias_state", "chain_heading", "error_state", "heading_kf", "huber_q8",
-                    "lpp_a_q30", "lpp_b_q30", "still_fix_n", "still_leg_q20"], diff
+    assert (d["ankle_still_mm_s2"], p["ankle_still_mm_s2"]) == (2000, 0)   # no-heel-rise check
+    assert diff == ["ankle_still_mm_s2", "bias_state", "chain_heading", "error_state", "heading_kf",
+                    "huber_q8", "lpp_a_q30", "lpp_b_q30", "still_fix_n", "still_leg_q20"], diff
 
 
 def test_hard_iron_is_fitted_like_the_float_default_and_absent_in_paper():

@@ -79,6 +79,7 @@ def settings_values(rate_hz=100.0, options=None):
     """shared.aslac.settings values for a sample rate, from the float reference's defaults or
     the given PipelineOptions (e.g. PipelineOptions(**pipeline.PAPER) for the paper's method)."""
     from host.reference.contact import ContactParams
+    from host.reference import kinematics
     from host.reference.kinematics import KinematicNoise
     from host.reference.orientation_filter import _butter2
     from host.reference.velocity import FilterParams
@@ -149,6 +150,10 @@ def settings_values(rate_hz=100.0, options=None):
         "still_leg_q20": int(round((po.still_leg_rad_s * 1024) ** 2))
         if po.still_leg_rad_s and po.still_fix_s else 0,
         "still_leg_var_q8": int(round(po.still_leg_sigma_m_s ** 2 * 1e6 * 256)),
+        "progression_us": int(round(cp.progression_s * 1e6)),
+        "prog_min_stance_us": int(round(cp.progression_min_stance_s * 1e6)),
+        "ankle_still_mm_s2": int(round(po.ankle_still_m_s2 * 1000)) if po.ankle_still_m_s2 else 0,
+        "ankle_tau_us": int(round(kinematics.ANKLE_TAU_S * 1e6)),
         "sg2_q38": _q(kn.gyro_rad_s ** 2, 38), "so2_q38": _q(kn.orientation_rad ** 2, 38),
         "model_var_q8": int(round(kn.model_m_s ** 2 * 1e6 * 256)),
         "chain_var_mm2": int(round((0.01 * 1000) ** 2)),
@@ -318,6 +323,8 @@ def calibration_values(rec, orient=None, cal=None, options=None):
     shank_z = M["shank"][2] * float(L["shank_length_m"]) * 1e6
     hip = M["pelvis"].T @ np.asarray(L["pelvis_to_hip_m"], float) * 1e6
     off = M["pelvis"].T @ np.asarray(cal.imu_offset_m["pelvis"], float) * 1e6
+    shank_ank = M["shank"].T @ (np.asarray(cal.imu_offset_m["shank"], float)
+                                + np.array([0.0, 0.0, float(L["shank_length_m"])])) * 1e6
     g = 9.81
     acc = np.asarray(rec.imu["pelvis"]["acc"], float)
     ok = static & np.all(np.isfinite(acc), axis=1)
@@ -333,7 +340,8 @@ def calibration_values(rec, orient=None, cal=None, options=None):
     for seg in ("pelvis", "thigh", "shank"):
         for i, a in enumerate("xyz"):
             v["hard_%s_%s_c" % (seg, a)] = int(hard[seg][i])
-    for name, vec in (("thigh_z", thigh_z), ("shank_z", shank_z), ("hip", hip), ("pelvis_off", off)):
+    for name, vec in (("thigh_z", thigh_z), ("shank_z", shank_z), ("hip", hip), ("pelvis_off", off),
+                      ("shank_ank", shank_ank)):
         for i, a in enumerate("xyz"):
             v["%s_%s_um" % (name, a)] = int(round(vec[i]))
     for seg in segs:        # segment y (flexion) axis in sensor axes: the chain heading's yaw

@@ -95,6 +95,8 @@ class ContactParams:
     frozen_s: float = 1.0               # identical loaded readings this long: stuck insole
     gap_factor: float = 1.5
     bad_stances: int = 3                # gait cycles of the others before a sensor is dead / stuck
+    progression_s: float = 0.03         # the heel lets go at least this long before the forefoot
+    progression_min_stance_s: float = 0.15   # stances shorter than this do not count
 
 
 @dataclass
@@ -351,3 +353,47 @@ def still_standing(still, loaded, n_min):
         c = c + 1 if x else 0
         run[i] = c
     return run >= n_min
+
+
+def no_progression(loaded, t, params=None):
+    """(N,) bool: the insole cannot tell foot flat from the rest of the stance, causally.
+
+    In every gait the heel lets go before the forefoot (heel rise), and with real pressure
+    cells the heel's dead zone makes that gap longer still. An insole whose heel and forefoot
+    sensors load and unload together (a stand-in that writes one contact signal to all four, a
+    single pressure summed into each) shows the whole stance as heel-and-forefoot, so `flat`
+    covers heel strike and heel rise too, when the ankle moves: on the simulated stop-go with
+    such an insole the estimate was 23 % short. After params.bad_stances stances in a row (each
+    at least progression_min_stance_s long, heel and forefoot both loaded in it) in which the
+    forefoot let go less than progression_s after the heel, this is True from the end of the last
+    of them until a stance with a heel rise; pipeline.run then confirms each flat sample with the
+    ankle's own acceleration (kinematics.ankle_acceleration)."""
+    p = params if params is not None else ContactParams()
+    L = np.asarray(loaded, dtype=bool)
+    heel = L[:, 0].tolist()
+    fore = L[:, 1:].any(axis=1).tolist()
+    t_l = np.asarray(t, dtype=float).tolist()
+    out = np.zeros(len(heel), dtype=bool)
+    mode = False
+    count = 0
+    t_on = None
+    heel_off = fore_off = None
+    for k in range(len(heel)):
+        if heel[k] or fore[k]:
+            if t_on is None:
+                t_on, heel_off, fore_off = t_l[k], None, None
+            if heel[k]:
+                heel_off = t_l[k]
+            if fore[k]:
+                fore_off = t_l[k]
+        elif t_on is not None:          # the stance ended at k - 1
+            if (heel_off is not None and fore_off is not None
+                    and t_l[k - 1] - t_on >= p.progression_min_stance_s):
+                if fore_off - heel_off < p.progression_s:
+                    count += 1
+                    mode = mode or count >= p.bad_stances
+                else:
+                    count, mode = 0, False
+            t_on = None
+        out[k] = mode
+    return out

@@ -71,6 +71,45 @@ def root_from_ankle(R_seg, lengths):
     return c["ak"] + c["kh"] + c["hr"]
 
 
+ANKLE_CLAMP_M_S2 = 16.383     # each component, before the norm (the board's mm/s^2 range)
+ANKLE_TAU_S = 0.03            # its low-pass: 3 samples at 100 Hz, shorter than a heel rise
+
+
+def ankle_acceleration(t, mode, R_ws_shank, acc_shank, omega_shank, r_sensor_world, g_m_s2,
+                       tau_s=ANKLE_TAU_S):
+    """(N,) m/s^2: how fast the instrumented ankle accelerates, from the shank IMU alone, where
+    `mode` (N,) bool is set (inf elsewhere). Eq. 1 with the ankle as the reference point: the
+    shank sensor's world acceleration less what a rotation about a still ankle gives it there,
+    alpha x r + omega x (omega x r), r_sensor_world (N,3) m = the sensor from the ankle. While
+    the foot is really flat the ankle is still and this stays near zero (simulated stop-go:
+    median 0.14, 90 % below 0.5 m/s^2; the real Xsens shank of neura-sparse-sample at its fixes
+    0.18 / 0.72); in heel strike and heel rise the ankle moves (medians 7.8 and 5.4 m/s^2).
+    As the board computes it (shared/aslac/step.py): alpha by the backward difference, 0 at the
+    first sample of each run of `mode`; each component clamped to ANKLE_CLAMP_M_S2; the norm
+    low-passed (first order, tau_s, gain dt / (tau_s + dt)), restarted at each run."""
+    t = np.asarray(t, dtype=float)
+    mode = np.asarray(mode, dtype=bool)
+    n = len(t)
+    w = np.asarray(omega_shank, float)
+    r = np.asarray(r_sensor_world, float)
+    first = mode & ~np.concatenate([[False], mode[:-1]])
+    dt = np.diff(t, prepend=t[0])
+    alpha = np.zeros((n, 3))
+    ok = mode & ~first & (dt > 0)
+    alpha[ok] = (w[ok] - w[np.flatnonzero(ok) - 1]) / dt[ok, None]
+    a = np.einsum("nij,nj->ni", R_ws_shank, np.asarray(acc_shank, float))       # eq. 1's terms
+    a[:, 2] -= g_m_s2
+    a -= np.cross(alpha, r) + np.cross(w, np.cross(w, r))
+    a = np.clip(np.nan_to_num(a, nan=ANKLE_CLAMP_M_S2), -ANKLE_CLAMP_M_S2, ANKLE_CLAMP_M_S2)
+    x = np.linalg.norm(a, axis=1).tolist()
+    out = np.full(n, np.inf)
+    y = 0.0
+    for k in np.flatnonzero(mode).tolist():
+        y = x[k] if first[k] else y + dt[k] / (tau_s + dt[k]) * (x[k] - y)
+        out[k] = y
+    return out
+
+
 def windowed_rates(omega_world, n_half):
     """{seg: (N,3)} world rates averaged over a Hann window of +-n_half samples centred on each
     sample (weights hanning(2 n + 3) without its zero ends, summing to 1), the first and last

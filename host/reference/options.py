@@ -40,6 +40,11 @@ class PipelineOptions:
       variance widened by still_leg_sigma_m_s^2 per axis (the foot may roll on its loaded part:
       the ankle then moves up to still_leg_rad_s x ~0.15 m).
       docs/float-reference-changes.md section 19. None: off.
+    ankle_still_m_s2: beyond the paper: while the insole shows no heel rise
+      (contact.no_progression: its heel and forefoot let go together stance after stance, so
+      `flat` covers the whole stance), a foot-flat sample is a fix only while the ankle's own
+      acceleration (kinematics.ankle_acceleration, from the shank IMU) is below this. With a
+      normal insole nothing changes. None: off. docs/float-reference-changes.md section 21.
     chain_reference: "pelvis" or "mean" (chain_heading's reference heading).
     pelvis_tau_acc_s: inclination low-pass time constant of the PELVIS IMU (None = the
       orientation default, 5 s, kept for thigh and shank): the trunk's low-frequency acceleration
@@ -81,7 +86,8 @@ class PipelineOptions:
                  bias_frame="world", still_fix_s=0.25, filter=None,
                  noise=None, progress=None, error_state="auto", error_state_params=None,
                  error_state_min_static_s=1.0, huber_sigma=2.0, heading_kf=True,
-                 fix_window_n=0, still_leg_rad_s=0.5, still_leg_sigma_m_s=0.075):
+                 fix_window_n=0, still_leg_rad_s=0.5, still_leg_sigma_m_s=0.075,
+                 ankle_still_m_s2=2.0):
         self.bias_mode = bias_mode
         if not isinstance(fix_window_n, int) or not 0 <= fix_window_n <= 10:
             raise ValueError("fix_window_n must be an int 0..10 (samples), not %r" % (fix_window_n,))
@@ -96,6 +102,7 @@ class PipelineOptions:
         self.still_fix_s = still_fix_s
         self.still_leg_rad_s = still_leg_rad_s
         self.still_leg_sigma_m_s = still_leg_sigma_m_s
+        self.ankle_still_m_s2 = ankle_still_m_s2
         self.dead_reckoning_s = dead_reckoning_s
         self.still_rad_s = still_rad_s
         self.wobble_weighting = wobble_weighting
@@ -137,5 +144,6 @@ class PipelineOptions:
 # the paper's method; mag_hard_iron off as on the board, which applies its stored user
 # calibration instead (shared/aslac/calibration.py hard_<seg>_c; zero for a raw recording)
 PAPER = {"bias_mode": "window", "chain_heading": False, "smooth": False, "still_fix_s": None,
+         "ankle_still_m_s2": None,
          "wobble_weighting": False, "mag_hard_iron": False, "pelvis_tau_acc_s": None,
          "error_state": False, "huber_sigma": 0.0, "heading_kf": False}

@@ -16,7 +16,9 @@ Output flag bits (column `flags`):
   1024 RECOVERING  an IMU re-finds its inclination after saturation / freezing / a long gap
                    (orientation flag RECOVERING): no fix from that leg, a recovering pelvis
                    holds the velocity with sigma widened, the chain heading is held
-  2048 FSR_DEGRADED an FSR dead or stuck (contact FSR_DEAD / FSR_STUCK): foot flat from the others
+  2048 FSR_DEGRADED an FSR dead or stuck (contact FSR_DEAD / FSR_STUCK): foot flat from the others;
+                   or an insole without heel rise (contact.no_progression): flat confirmed by
+                   the ankle acceleration (options ankle_still_m_s2)
 Bad input (saturated, frozen, non-finite, recovering; issue 4 "Bad input") is handled as the
 fixed-point step (shared/aslac/step.py) does: no kinematic fix while any IMU is bad, the
 pelvis velocity held (not integrated) with sigma widened by bad_accel_m_s2 while the pelvis is
@@ -325,8 +327,9 @@ def run(rec, options=None):
         R_seg = chain_heading(t, R_seg, opts.chain_heading_tau_s, opts.chain_reference,
                               hold=any_bad)
     omega = {}
+    R_ws_of = {}
     for seg in SEGMENTS:
-        R_ws = np.einsum("nij,jk->nik", R_seg[seg], np.asarray(cal.mount[seg], float))
+        R_ws = R_ws_of[seg] = np.einsum("nij,jk->nik", R_seg[seg], np.asarray(cal.mount[seg], float))
         omega[seg] = velocity.finite_or(
             kinematics.world_rate(R_ws, rec.imu[seg]["gyr"], orient[seg].gyro_bias), 0.0)
         if seg == "pelvis":
@@ -337,6 +340,21 @@ def run(rec, options=None):
                                   gyr_shank=rec.imu["shank"]["gyr"])
     fix = np.asarray(cres.flat, dtype=bool)
     flags[(cres.flags & (contact.FSR_DEAD | contact.FSR_STUCK)) != 0] |= FSR_DEGRADED
+    g = velocity.G_M_S2
+    if static.sum() >= max(10, int(0.5 * rate)):   # local gravity as the pelvis sensor sees it
+        ok = static & ~bad["pelvis"]["acc"]
+        if ok.sum() >= 10:
+            g = float(np.mean(np.linalg.norm(rec.imu["pelvis"]["acc"][ok], axis=1)))
+    if opts.ankle_still_m_s2:       # an insole without heel rise: flat only where the ankle is
+        same = contact.no_progression(cres.loaded, t)
+        if same.any():              # the shank sensor from the ankle: imu_offset_m + Ls z
+            r_seg = (np.asarray(cal.imu_offset_m["shank"], float)
+                     + np.array([0.0, 0.0, float(cal.lengths["shank_length_m"])]))
+            a_ankle = kinematics.ankle_acceleration(
+                t, same, R_ws_of["shank"], rec.imu["shank"]["acc"], omega["shank"],
+                np.einsum("nij,j->ni", R_seg["shank"], r_seg), g)
+            fix &= ~same | (a_ankle < opts.ankle_still_m_s2)
+            flags[same] |= FSR_DEGRADED
     if opts.static_is_fix or opts.still_fix_s:
         still = contact.all_still(omega, opts.still_rad_s)
     if opts.static_is_fix:      # declared static start, where every IMU is really still
@@ -352,11 +370,6 @@ def run(rec, options=None):
             fix_var = np.where(leaning, float(opts.still_leg_sigma_m_s) ** 2, 0.0)
             fix = fix | leaning
         fix = fix | standing
-    g = velocity.G_M_S2
-    if static.sum() >= max(10, int(0.5 * rate)):   # local gravity as the pelvis sensor sees it
-        ok = static & ~bad["pelvis"]["acc"]
-        if ok.sum() >= 10:
-            g = float(np.mean(np.linalg.norm(rec.imu["pelvis"]["acc"][ok], axis=1)))
     lengths = {k: cal.lengths[k] for k in ("thigh_length_m", "shank_length_m", "pelvis_to_hip_m")}
     sig = getattr(cal, "lengths_sigma", None) or getattr(cal, "sigma", None)
     off = cal.imu_offset_m["pelvis"] if hasattr(cal, "imu_offset_m") else \

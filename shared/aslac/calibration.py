@@ -19,6 +19,8 @@ The step never needs the mount matrices themselves, only what they map into sens
                      reference's default mag_hard_iron does)
   <seg>_y_<a>_q14    the segment's y (flexion) axis in sensor axes, unit vector Q14: its world
                      heading is what the chain heading (settings.chain_heading) keeps parallel
+  shank_ank_um       the shank IMU from the ankle (imu_offset_m + shank length along z) in
+                     sensor axes, um: the lever arm of the ankle-still test (ankle.py)
 """
 from shared.fx import SMALL_MAX
 
@@ -34,7 +36,9 @@ FIELDS = ("heading_pelvis_t28", "heading_thigh_t28", "heading_shank_t28",
           # appended: segment y axes in sensor axes (chain heading)
           "pelvis_y_x_q14", "pelvis_y_y_q14", "pelvis_y_z_q14",
           "thigh_y_x_q14", "thigh_y_y_q14", "thigh_y_z_q14",
-          "shank_y_x_q14", "shank_y_y_q14", "shank_y_z_q14")
+          "shank_y_x_q14", "shank_y_y_q14", "shank_y_z_q14",
+          # appended: the shank sensor from the ankle in sensor axes (ankle.py)
+          "shank_ank_x_um", "shank_ank_y_um", "shank_ank_z_um")
 
 
 class Calibration:
@@ -49,7 +53,7 @@ class Calibration:
                 raise ValueError("Calibration.%s = %r is not an int inside +-(2^30-1)"
                                  % (FIELDS[i], v))
             setattr(self, FIELDS[i], v)
-        for name in ("thigh_z", "shank_z", "hip", "pelvis_off"):
+        for name in ("thigh_z", "shank_z", "hip", "pelvis_off", "shank_ank"):
             setattr(self, name + "_um", [getattr(self, name + "_" + a + "_um") for a in "xyz"])
         self.hard_c = [[getattr(self, "hard_%s_%s_c" % (seg, a)) for a in "xyz"]
                        for seg in ("pelvis", "thigh", "shank")]

@@ -18,6 +18,11 @@ A dead sensor (never loaded) or a stuck one (never unloaded) in _BAD_CYCLES gait
 of the other good sensors (stance start to stance start) is left out (self.bad[i], flags
 FSR_DEAD / FSR_STUCK) until its first contradicting sample; with the heel out, foot flat is
 lateral midfoot AND (met 1 or hallux), as host/reference/contact.py (_Evidence).
+
+No heel rise (float contact.no_progression): after _BAD_CYCLES stances in a row (each at least
+prog_min_stance_us, heel and forefoot both loaded) whose forefoot let go less than
+progression_us after the heel, self.same is True until a stance with a heel rise; the step then
+confirms each flat sample with the ankle's acceleration (shared/aslac/ankle.py).
 """
 from shared.compat import const
 from shared.fx import mul
@@ -66,6 +71,12 @@ class Contact:
         self.was = [True, True, True, True]      # the others were in stance at the last sample
         self.bad = [False, False, False, False]  # dead or stuck: left out of the phase
         self.degraded = False
+        self.same = False                        # no heel rise: flat is the whole stance
+        self.same_n = 0                          # stances in a row without one (<= _BAD_CYCLES)
+        self.st_on = False                       # in a stance (any sensor loaded)
+        self.st_us = 0                           # us since its first loaded sample
+        self.heel_last = -1                      # st_us of the last heel / forefoot load
+        self.fore_last = -1
 
     def update(self, raw, at, static, gn, swing=False):
         s = self.s
@@ -165,6 +176,7 @@ class Contact:
                 level[i] = base[i] + min_range
         self.started = True
         fk |= self._evidence(loaded)
+        self._progression(loaded, dt)
         if fk & FSR_FROZEN:        # a stuck insole says nothing: keep the last phase, no flat
             fl = False
         else:
@@ -201,6 +213,35 @@ class Contact:
             fk |= NO_FLAT
         self.flat = fl
         self.flags = fk
+
+    def _progression(self, loaded, dt):
+        """self.same: the heel and forefoot let go together stance after stance."""
+        heel = loaded[0]
+        fore = loaded[1] or loaded[2] or loaded[3]
+        if heel or fore:
+            if not self.st_on:
+                self.st_on = True
+                self.st_us = 0
+                self.heel_last = -1
+                self.fore_last = -1
+            elif self.st_us < _CAP:
+                self.st_us += dt
+            if heel:
+                self.heel_last = self.st_us
+            if fore:
+                self.fore_last = self.st_us
+        elif self.st_on:                        # the stance ended at the previous sample
+            self.st_on = False
+            s = self.s
+            if self.heel_last >= 0 and self.fore_last >= 0 and self.st_us >= s.prog_min_stance_us:
+                if self.fore_last - self.heel_last < s.progression_us:
+                    if self.same_n < _BAD_CYCLES:
+                        self.same_n += 1
+                    if self.same_n >= _BAD_CYCLES:
+                        self.same = True
+                else:
+                    self.same_n = 0
+                    self.same = False
 
     def _evidence(self, loaded):
         """Dead / stuck evidence over the other good sensors' gait cycles; FSR_DEAD | FSR_STUCK."""

@@ -90,6 +90,11 @@ FIELDS = (
     # loaded foot is a fix whatever the pelvis does, its variance widened by still_leg_var_q8
     # ((mm/s)^2 Q8, as model_var_q8); 0: off
     "still_leg_q20", "still_leg_var_q8",
+    # contact: no heel rise when the forefoot lets go less than progression_us after the heel,
+    # in stances of at least prog_min_stance_us (contact.py); then a flat sample is a fix only
+    # while the ankle's acceleration, low-passed over ankle_tau_us, is below ankle_still_mm_s2
+    # (ankle.py; 0: off)
+    "progression_us", "prog_min_stance_us", "ankle_still_mm_s2", "ankle_tau_us",
 )
 
 
@@ -104,7 +109,7 @@ DEFAULTS_100HZ = (
     230400, 100, 2000000, 1, 1, 2, 1, 10240000, 102400, 1, 2000000, 2145, 2145338, 25, 0, 2,
     42949673, 40960000, 154619, 25600, 209715, 1000000, 50, 4096, 2046, 100000, 512, 1, 1000000,
     3000000, 828504, 530243, 477218588, 2120972, 53024288, 59700, 5970004, 390937, 890, 225,
-    20000000, 42893212, 1000000, 3932, 262144, 1440000,
+    20000000, 42893212, 1000000, 3932, 262144, 1440000, 30000, 150000, 2000, 30000,
 )
 
 

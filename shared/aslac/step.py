@@ -15,6 +15,7 @@ world rates -> contact -> eq. 1 root acceleration -> eq. 5-7 kinematic velocity 
 import struct
 
 from shared.aslac import velocity
+from shared.aslac.ankle import AnkleStill
 from shared.aslac.chain import ChainHeading
 from shared.aslac.contact import Contact
 from shared.aslac.error_state import ErrorStateFilter
@@ -40,7 +41,7 @@ FIX_REJECTED = const(64)
 ORIENT_ACC_REJECTED = const(128)
 ORIENT_MAG_REJECTED = const(256)
 STATIC = const(512)
-FSR_DEGRADED = const(2048)      # an FSR dead or stuck: foot flat from the others (contact.py)
+FSR_DEGRADED = const(2048)      # an FSR dead or stuck, or no heel rise (contact.py, ankle.py)
 
 _ACC_UM_S2_Q16 = const(313632044)  # um/s^2 per acc count (4785.6452) * 2^16
 _MAG_BITS = (0x02, 0x08, 0x20)     # HEALTH bits of the three magnetometers in `fresh`
@@ -73,6 +74,7 @@ class Aslac:
             self.ms[1] = self.chain.m[0]
             self.ms[2] = self.chain.m[1]
         self.contact = Contact(s)
+        self.ankle = AnkleStill()       # confirms foot flat on an insole without heel rise
         # error_state 2 ("auto"): the attitude-error model wants a standing start
         self.es = s.error_state == 1 or (s.error_state == 2 and s.bias_state == 1
                                          and s.bias_frame == 0
@@ -197,6 +199,12 @@ class Aslac:
         if c.degraded:
             flags |= FSR_DEGRADED
         fix = c.flat
+        if c.same and s.ankle_still_mm_s2 > 0:     # no heel rise: flat only with the ankle still
+            flags |= FSR_DEGRADED
+            if not self.ankle.update(self.orient[2], raw, cal, s, dt):
+                fix = False
+        else:
+            self.ankle.on = False
         cand = s.static_is_fix and static and not fix
         ld = c.loaded
         # standing still at any time (beyond the paper): an FSR loaded, the pelvis still first
