@@ -5,7 +5,7 @@ from host.engines import counts, params
 from shared.aslac import settings
 from shared.aslac.calibration import FIELDS as CAL_FIELDS
 from shared.aslac.calibration import Calibration
-from shared.aslac.step import _ACC_UM_S2_Q16
+from shared.aslac.kinematics import _ACC_UM_S2_Q16
 from shared.aslac.orientation import _GYR_Q30
 from tests.fixtures.recording_factory import make_recording
 

@@ -14,12 +14,11 @@ of a run), each component clamped to +-16383 mm/s^2 before the norm (the squares
 the norm low-passed with gain dt / (ankle_tau_us + dt), restarted at each run. Nothing is
 allocated per sample.
 """
-from shared.aslac.kinematics import root_acceleration_into, sat29
+from shared.aslac.kinematics import alpha_into, root_acceleration_into, world_force_into
 from shared.compat import const
 from shared.fx import div, isqrt, mul
 from shared.fx_vec import mrotate_wide_into
 
-_ACC_UM_S2_Q16 = const(313632044)  # um/s^2 per acc count * 2^16 (as step.py)
 _MM_PER_UM_Q30 = const(1073742)    # 1/1000 in Q30
 _LIM_MM_S2 = const(16383)
 _SHANK_ACC = const(18)             # the shank's accelerometer counts in the raw packet
@@ -41,25 +40,14 @@ class AnkleStill:
     def update(self, o, raw, cal, s, dt):
         """True while the ankle's low-passed acceleration is below s.ankle_still_mm_s2."""
         m = o.m
-        f = self.f
-        for i in range(3):
-            x = (m[3 * i] * raw[_SHANK_ACC] + m[3 * i + 1] * raw[_SHANK_ACC + 1]
-                 + m[3 * i + 2] * raw[_SHANK_ACC + 2])            # Q14 counts
-            f[i] = mul(x, _ACC_UM_S2_Q16, 30)
+        world_force_into(self.f, m, raw, _SHANK_ACC)
         w = self.w
         mrotate_wide_into(w, m, o.w)
         mrotate_wide_into(self.r, m, cal.shank_ank_um)
-        al = self.al
-        wp = self.w_prev
         first = not self.on
-        for i in range(3):
-            if first or dt <= 0:
-                al[i] = 0
-            else:
-                al[i] = sat29(mul(div(w[i] - wp[i], dt, 10), 1000000, 10))
-            wp[i] = w[i]
+        alpha_into(self.al, w, self.w_prev, dt, first)
         a = self.a
-        root_acceleration_into(a, f, cal.g_um_s2, al, w, self.r, self.t1, self.t2)
+        root_acceleration_into(a, self.f, cal.g_um_s2, self.al, w, self.r, self.t1, self.t2)
         n2 = 0
         for i in range(3):
             x = mul(a[i], _MM_PER_UM_Q30, 30)

@@ -54,6 +54,29 @@ def cross_into(out, w, r):
         out[i] = p
 
 
+_ACC_UM_S2_Q16 = const(313632044)  # um/s^2 per acc count (4785.6452) * 2^16
+
+
+def world_force_into(f, m, raw, at):
+    """f = m @ raw[at:at+3]: an IMU's accelerometer counts rotated by its sensor -> world
+    matrix m (Q14), um/s^2."""
+    for i in range(3):
+        x = m[3 * i] * raw[at] + m[3 * i + 1] * raw[at + 1] + m[3 * i + 2] * raw[at + 2]  # Q14 counts
+        f[i] = mul(x, _ACC_UM_S2_Q16, 30)
+
+
+def alpha_into(al, w, w_prev, dt, first):
+    """al = (w - w_prev) / dt (rad/s^2 Q20, saturated at 2^29), the backward difference (the
+    float reference's is central: not causal); 0 at the first sample (no earlier rate: not the
+    rate over dt) or dt <= 0. w_prev takes w."""
+    for i in range(3):
+        if first or dt <= 0:
+            al[i] = 0
+        else:
+            al[i] = sat29(mul(div(w[i] - w_prev[i], dt, 10), 1000000, 10))
+        w_prev[i] = w[i]
+
+
 def root_acceleration_into(a, f_um_s2, g_um_s2, alpha, w, r, t1, t2):
     """Eq. 1: a = f_world - g z - alpha x r - w x (w x r), um/s^2.
 

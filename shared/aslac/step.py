@@ -19,14 +19,15 @@ from shared.aslac.ankle import AnkleStill
 from shared.aslac.chain import ChainHeading
 from shared.aslac.contact import Contact
 from shared.aslac.error_state import ErrorStateFilter
-from shared.aslac.kinematics import cross_into, root_acceleration_into, sat29, term_var_into
+from shared.aslac.kinematics import (alpha_into, cross_into, root_acceleration_into, sat29,
+                                     term_var_into, world_force_into)
 from shared.aslac.orientation import (ACC_REJECTED, BAD_INPUT, FROZEN, MAG_REJECTED, RECOVERING,
                                       SATURATED, Orientation)
 from shared.aslac.settings import Gains
 from shared.aslac.stride import Stride, add_um
 from shared.aslac.velocity import VelocityFilter
 from shared.compat import const
-from shared.fx import div, isqrt, lshift, mul, rshift, sat16, wrap_diff
+from shared.fx import isqrt, lshift, mul, rshift, sat16, wrap_diff
 from shared.fx_vec import mrotate_wide_into, norm3
 from shared.protocol.encoder import Encoder
 
@@ -43,7 +44,6 @@ ORIENT_MAG_REJECTED = const(256)
 STATIC = const(512)
 FSR_DEGRADED = const(2048)      # an FSR dead or stuck, or no heel rise (contact.py, ankle.py)
 
-_ACC_UM_S2_Q16 = const(313632044)  # um/s^2 per acc count (4785.6452) * 2^16
 _MAG_BITS = (0x02, 0x08, 0x20)     # HEALTH bits of the three magnetometers in `fresh`
 _IMU_BITS = (0x01, 0x04, 0x10)     # and of the three accelerometer/gyro chips
 _FSR_AT = const(27)
@@ -247,26 +247,13 @@ class Aslac:
             self.steps = (self.steps + 1) & 0xFFFF
         self.was_flat = fix
         # eq. 1: root acceleration
-        po = self.orient[0]
-        f = self.f
-        m = po.m
-        for i in range(3):
-            x = m[3 * i] * raw[0] + m[3 * i + 1] * raw[1] + m[3 * i + 2] * raw[2]  # Q14 counts
-            f[i] = mul(x, _ACC_UM_S2_Q16, 30)
+        m = self.orient[0].m
+        world_force_into(self.f, m, raw, 0)
         mrotate_wide_into(self.r, m, cal.pelvis_off_um)
-        al = self.alpha
-        wpr = self.w_prev
         first = self.n == 0
-        for i in range(3):
-            if first:       # no earlier rate: 0, not the rate over dt (moving starts)
-                al[i] = 0
-            elif dt > 0:    # backward difference (the float reference's is central: not causal)
-                al[i] = sat29(mul(div(wp[i] - wpr[i], dt, 10), 1000000, 10))
-            else:
-                al[i] = 0
-            wpr[i] = wp[i]
+        alpha_into(self.alpha, wp, self.w_prev, dt, first)
         a = self.a
-        root_acceleration_into(a, f, cal.g_um_s2, al, wp, self.r, self.t1, self.t2)
+        root_acceleration_into(a, self.f, cal.g_um_s2, self.alpha, wp, self.r, self.t1, self.t2)
         if not fresh & 0x01:    # no pelvis sample: no acceleration (the float's finite_or 0)
             for i in range(3):
                 a[i] = 0
@@ -321,7 +308,7 @@ class Aslac:
             x = lshift(x * x, 8) if x < 16383 else 0x1FFFFFFF
             extra = extra + x if extra < 0x1FFFFFFF - x else 0x1FFFFFFF
         if self.es:         # eq. 1': the attitude error's coupling for this sample
-            vf.couple(m, f)
+            vf.couple(m, self.f)
         elif s.bias_frame:  # bias held in the pelvis heading frame: turned with the pelvis
             vf.turn(ms[0], cal.y_q14[0])
         # the first sample has no interval before it: nothing to integrate (float dt = 0)
