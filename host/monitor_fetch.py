@@ -128,6 +128,7 @@ class ConfigFetch:
         sv = [self.values[SETTINGS_KEY0 + i] for i in range(self.n_settings)]
         cv = [self.values[CALIBRATION_KEY0 + i] for i in range(self.n_calibration)]
         if not any(sv) or not any(cv):       # unset values read 0 (firmware/config.get_key)
-            raise ValueError("%s holds no filter %s (never configured: tools.deploy writes them)"
+            raise ValueError("%s holds no filter %s (never configured: the guided calibration, "
+                             "host.monitor --calibrate, writes them)"
                              % (source, "settings" if not any(sv) else "calibration"))
         return HostFilter(sv, cv, source=source)
