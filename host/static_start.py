@@ -18,9 +18,10 @@ import math
 
 import numpy as np
 
+from host.recording import SEGMENTS
+from host.reference.kinematics import trailing_mean
 from host.reference.orientation_params import OrientationParams
 
-SEGMENTS = ("pelvis", "thigh", "shank")
 MIN_S = 1.0
 START_S = 0.25
 SMOOTH_S = 0.1
@@ -28,16 +29,6 @@ MARGIN_S = 0.1
 GYR_DEV_RAD_S = OrientationParams.rest_gyr_dev_rad_s      # 2 deg/s
 ACC_DEV_M_S2 = OrientationParams.rest_acc_dev_m_s2        # 0.5 m/s^2
 UPRIGHT_MAX_DEG = 30.0
-
-
-def _moving_mean(x, w):
-    if w <= 1:
-        return x
-    c = np.cumsum(np.vstack([np.zeros((1, x.shape[1])), x]), axis=0)
-    out = np.empty_like(x)
-    out[w - 1:] = (c[w:] - c[:-w]) / w
-    out[:w - 1] = c[1:w] / np.arange(1, w)[:, None]        # growing window at the start
-    return out
 
 
 def still_prefix_s(rec):
@@ -51,7 +42,7 @@ def still_prefix_s(rec):
     moving = np.zeros(len(t), dtype=bool)
     for seg in SEGMENTS:
         acc = np.asarray(rec.imu[seg]["acc"], float)
-        gyr = _moving_mean(np.asarray(rec.imu[seg]["gyr"], float), w)
+        gyr = trailing_mean(rec.imu[seg]["gyr"], w)
         moving |= np.linalg.norm(gyr - gyr[:n0].mean(axis=0), axis=1) > GYR_DEV_RAD_S
         moving |= np.linalg.norm(acc - acc[:n0].mean(axis=0), axis=1) > ACC_DEV_M_S2
         moving |= ~np.all(np.isfinite(acc), axis=1) | ~np.all(np.isfinite(gyr), axis=1)

@@ -175,11 +175,18 @@ def rate_roughness(omega_world, window=5):
     d2 = np.zeros(len(w))
     if len(w) > 2:
         d2[2:] = np.sum((w[2:] - 2.0 * w[1:-1] + w[:-2]) ** 2, axis=1)
-    c = np.cumsum(d2)
+    return np.sqrt(trailing_mean(d2, window)) / 0.8
+
+
+def trailing_mean(x, window):
+    """Causal moving mean along axis 0: each sample's mean over itself and the window - 1 before
+    it (fewer at the start). x (N,) or (N, k)."""
+    x = np.asarray(x, dtype=float)
+    c = np.cumsum(x, axis=0)
     out = c.copy()
     out[window:] = c[window:] - c[:-window]
-    n = np.minimum(np.arange(1, len(w) + 1), window)
-    return np.sqrt(out / n) / 0.8
+    n = np.minimum(np.arange(1, len(x) + 1), window)
+    return out / n.reshape((-1,) + (1,) * (x.ndim - 1))
 
 
 def kinematic_velocity_cov(R_seg, omega_world, lengths, noise=None, length_sigma_m=None,
