@@ -176,7 +176,8 @@ class Contact:
                 level[i] = base[i] + min_range
         self.started = True
         fk |= self._evidence(loaded)
-        self._progression(loaded, dt)
+        if s.ankle_still_mm_s2 > 0:     # only the ankle check reads self.same (step.py)
+            self._progression(loaded, dt)
         if fk & FSR_FROZEN:        # a stuck insole says nothing: keep the last phase, no flat
             fl = False
         else:
