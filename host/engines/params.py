@@ -184,6 +184,9 @@ def settings_values(rate_hz=100.0, options=None):
         "swing_c": (1 << 30) - 1 if cp.swing_rad_s is None else
         int(math.floor(cp.swing_rad_s / GYRO_SCALE)),
         "short_gap_us": int(round(op.short_gap_s * 1e6)),
+        "gap_trap_us": int(round(po.gap_trapezoid_s * 1e6)) if po.gap_trapezoid_s else 0,
+        "pelvis_spread_q30": _q(math.radians(po.pelvis_recover_spread_deg), 30)
+        if po.pelvis_recover_spread_deg else 0,
         "huber_q8": int(round(getattr(fp, "huber_sigma", 0.0) * 256)),
     }
     v.update(_heading_kf_values(op))

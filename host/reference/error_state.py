@@ -95,13 +95,14 @@ def coupling(R_ws, f_world):
 
 
 def run_filter(t, a, z, z_var, fix, R_ws, f_world, params=None, es=None, extra_var=None,
-               hold=None):
+               hold=None, step_dt=None):
     """The 7-state filter over a recording.
 
     t (N,) s; a (N,3) eq. 1 root acceleration (world); z, z_var (N,3) kinematic velocity (eq. 5)
     and its per-axis variance (eq. 6-7); fix (N,) bool; R_ws (N,3,3) pelvis sensor -> world;
     f_world (N,3) its specific force rotated to the world, m/s^2; extra_var (N,) and hold (N,)
-    bool as velocity.run_filter. Returns an ErrorStateLog."""
+    bool and step_dt (N,) as velocity.run_filter (the trapezoid and the attitude coupling over
+    a gap integrated for step_dt). Returns an ErrorStateLog."""
     p = params or FilterParams(bias_mode="state")
     es = es or ErrorStateParams()
     n = len(t)
@@ -128,7 +129,7 @@ def run_filter(t, a, z, z_var, fix, R_ws, f_world, params=None, es=None, extra_v
         dt = t[k] - t[k - 1] if k else 0.0
         C = C_all[k]
         log.b[k] = -(C @ x[3:7])
-        step = 0.0 if (hold is not None and hold[k]) else dt
+        step = 0.0 if (hold is not None and hold[k]) else (dt if step_dt is None else step_dt[k])
         F[0:3, 3:7] = C * step                      # eq. 2 with eq. 1'
         ak = 0.5 * (a[k] + a[k - 1]) if k else a[k]
         x = F @ x

@@ -20,6 +20,13 @@ class PipelineOptions:
     bad_accel_m_s2: acceleration a saturated/frozen pelvis sample may hide (widens sigma_v);
       such samples keep the velocity instead of integrating an unknown acceleration (dropped
       samples are integrated through: pipeline.estimate).
+    gap_trapezoid_s: over dropped samples the velocity changes by the trapezoid of the
+      accelerations at the gap's two ends for at most this long (None: the whole gap). Beyond
+      about a sixth of a running stride the ends no longer describe what lies between (the
+      simulator's true change over 0.3 s is smaller than the full trapezoid's error: 0.1-0.5
+      m/s horizontal against 0.1-0.8, 0.4-1.1 vertical against 0.4-2.2); the widened variance
+      (pipeline.estimate) lets the next fix set the rest. docs/float-reference-changes.md
+      section 22.
     sensor_delay_s: group delay of the IMUs' anti-alias filters (datasheet: a 2nd-order low-pass
       at fc delays by sqrt(2)/(2 pi fc), 9 ms at 25 Hz); the output is advanced by it.
     moving_start_sigma_m_s: initial velocity 1-sigma when the recording does not open with the
@@ -46,6 +53,11 @@ class PipelineOptions:
       acceleration (kinematics.ankle_acceleration, from the shank IMU) is below this. With a
       normal insole nothing changes. None: off. docs/float-reference-changes.md section 21.
     chain_reference: "pelvis" or "mean" (chain_heading's reference heading).
+    pelvis_recover_spread_deg: the PELVIS orientation filter recovers from a gap only when its
+      trapezoid may be off by more than this (OrientationParams.recover_spread_deg; None: when
+      it turned by more than recover_deg, as the legs): a running pelvis turns steadily through
+      a burst of dropped samples, and the fast recovery let the running acceleration into its
+      tilt (docs/float-reference-changes.md section 22).
     pelvis_tau_acc_s: inclination low-pass time constant of the PELVIS IMU (None = the
       orientation default, 5 s, kept for thigh and shank): the trunk's low-frequency acceleration
       (speeding up, slowing down) leaks into the tilt as mean(a) = dv / T, so a longer average
@@ -87,7 +99,7 @@ class PipelineOptions:
                  noise=None, progress=None, error_state="auto", error_state_params=None,
                  error_state_min_static_s=1.0, huber_sigma=2.0, heading_kf=True,
                  fix_window_n=0, still_leg_rad_s=0.5, still_leg_sigma_m_s=0.075,
-                 ankle_still_m_s2=2.0):
+                 ankle_still_m_s2=2.0, gap_trapezoid_s=0.1, pelvis_recover_spread_deg=3.0):
         self.bias_mode = bias_mode
         if not isinstance(fix_window_n, int) or not 0 <= fix_window_n <= 10:
             raise ValueError("fix_window_n must be an int 0..10 (samples), not %r" % (fix_window_n,))
@@ -107,6 +119,10 @@ class PipelineOptions:
         self.still_rad_s = still_rad_s
         self.wobble_weighting = wobble_weighting
         self.bad_accel_m_s2 = bad_accel_m_s2
+        if gap_trapezoid_s is not None and not gap_trapezoid_s > 0:
+            raise ValueError("gap_trapezoid_s must be > 0 s or None, not %r" % (gap_trapezoid_s,))
+        self.gap_trapezoid_s = gap_trapezoid_s
+        self.pelvis_recover_spread_deg = pelvis_recover_spread_deg
         self.moving_start_sigma_m_s = moving_start_sigma_m_s
         self.sensor_delay_s = sensor_delay_s
         self.mag_hard_iron = mag_hard_iron
@@ -131,6 +147,8 @@ class PipelineOptions:
         kw = {"heading_kf": bool(self.heading_kf)}
         if seg == "pelvis" and self.pelvis_tau_acc_s is not None:
             kw["tau_acc_s"] = float(self.pelvis_tau_acc_s)
+        if seg == "pelvis" and self.pelvis_recover_spread_deg is not None:
+            kw["recover_spread_deg"] = float(self.pelvis_recover_spread_deg)
         return OrientationParams(**kw)
 
     def use_error_state(self, static_s):

@@ -420,16 +420,28 @@ class OrientationFilter:
 
         # strapdown integration of the bias-corrected rate
         g = gyr
+        spread = 0.0        # how far the trapezoid over a gap may be off, rad
         if flags & GAP and self.last_gyr is not None:   # over a gap: mean of both ends' rates
             g = [0.5 * (gyr[i] + self.last_gyr[i]) for i in range(3)]
+            d = [gyr[i] - self.last_gyr[i] for i in range(3)]
+            spread = 0.5 * math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * dt
         self.last_gyr = gyr
         wx, wy, wz = g[0] - self.bias[0], g[1] - self.bias[1], g[2] - self.bias[2]
         rate = math.sqrt(wx * wx + wy * wy + wz * wz)
         ang = rate * dt
         # a gap up to short_gap_s is integrated through: its trapezoid is off by less than the
         # fast recovery's own error in gait (3-4 deg of acceleration in the tilt, the heading
-        # pulled onto the field for recover_mag_s); a longer one may hide any rotation
-        lost = flags & GAP and dt > p.short_gap_s and ang > math.radians(p.recover_deg)
+        # pulled onto the field for recover_mag_s); a longer one may hide any rotation, and is
+        # recovered from when the sensor turned by more than recover_deg across it, or (the
+        # pelvis: recover_spread_deg) when the trapezoid may be off by more than that: a steady
+        # turn is integrated through exactly, what a gap hides is the rate changing inside it.
+        # (0.5 us tolerance: the board compares whole microseconds, and a gap of exactly
+        # short_gap_s summed in float lands on either side of it at random)
+        if p.recover_spread_deg is None:
+            lost = flags & GAP and dt > p.short_gap_s + 5e-7 and ang > math.radians(p.recover_deg)
+        else:
+            lost = (flags & GAP and dt > p.short_gap_s + 5e-7
+                    and spread > math.radians(p.recover_spread_deg))
         if self.recover_pending or gyr_sat or lost:
             self.recover_time = p.recover_s      # the attitude may be off: re-converge fast
             self.recover_mag_time = p.recover_mag_s

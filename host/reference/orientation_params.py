@@ -152,6 +152,15 @@ class OrientationParams:
     # the heading is re-set from the next accepted magnetometer sample.
     init_mean_s: float = 1.0
     recover_deg: float = 2.0
+    # None: a gap longer than short_gap_s over which the sensor turned by more than recover_deg
+    # is recovered from. A number (the pelvis's, PipelineOptions.pelvis_recover_spread_deg):
+    # only when the trapezoid over it may be off by more than this, half the change of the rate
+    # across the gap times its length, so a steady turn is integrated through. A running pelvis
+    # turns 5-16 deg through a 0.1 s gap while its trapezoid is off by p90 0.7-1.2 deg (the
+    # simulator), and the fast recovery let the running acceleration into its tilt; a limb's
+    # rate and a glitch in a real log (RepoIMU's pendulum: 3-5 deg off with equal rates at both
+    # ends) are better recovered from. docs/float-reference-changes.md section 22.
+    recover_spread_deg: float = None
     short_gap_s: float = 0.1            # a gap up to this long is integrated through, never
                                         # recovered from (its trapezoid is good to a degree)
     recover_s: float = 4.0

@@ -178,9 +178,13 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
     a = velocity.root_acceleration(t, f_world, np.tile(np.eye(3), (n, 1, 1)), omega["pelvis"],
                                    r_world, g_m_s2)                               # eq. 1
     a = velocity.finite_or(a, 0.0)
+    step_dt = None      # the time the trapezoid over a gap is integrated for (gap_trapezoid_s)
     if gap.any():   # the trapezoid's error: up to half the change of a across the missing time
         da = np.linalg.norm(np.diff(a, axis=0, prepend=a[:1]), axis=1)
         extra_var[gap] += (0.5 * da[gap] * (dt[gap] - nominal)) ** 2
+        if opts.gap_trapezoid_s is not None:
+            step_dt = dt.copy()
+            step_dt[gap] = np.minimum(dt[gap], max(float(opts.gap_trapezoid_s), nominal))
     _note(opts, "kinematics", 0.5)
     nw = opts.fix_window_n          # windowed fixes (beyond the paper): known nw samples late
     om_fix = kinematics.windowed_rates(omega, nw)
@@ -217,10 +221,12 @@ def estimate(t, R_seg, omega, f_world, fix, lengths, pelvis_offset_m, options=No
         if R_pelvis_sensor is None:
             raise ValueError("estimate: error_state needs R_pelvis_sensor (sensor -> world)")
         log = error_state.run_filter(t, a, z, zvar, fix, R_pelvis_sensor, f_world, fp,
-                                     opts.error_state_params, extra_var=extra_var, hold=hold)
+                                     opts.error_state_params, extra_var=extra_var, hold=hold,
+                                     step_dt=step_dt)
         smooth_fn, sigma_fn = error_state.rts_smooth, error_state.sigma_v
     else:
-        log = velocity.run_filter(t, a, z, zvar, fix, fp, extra_var=extra_var, hold=hold, yaw=yaw)
+        log = velocity.run_filter(t, a, z, zvar, fix, fp, extra_var=extra_var, hold=hold, yaw=yaw,
+                                  step_dt=step_dt)
         smooth_fn, sigma_fn = smoother.rts_smooth, velocity.sigma_v
     flags |= log.flags
     if opts.smooth:

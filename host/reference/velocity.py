@@ -135,7 +135,7 @@ class FilterLog:
 
 
 def run_filter(t, a, z, z_var, fix, params=None, q_scale=None, extra_var=None, hold=None,
-               yaw=None):
+               yaw=None, step_dt=None):
     """Eq. 2, 4, 8-13: the causal velocity filter over a whole recording.
 
     t (N,) s; a (N,3) root acceleration (eq. 1); z (N,3) kinematic velocity (eq. 5) and z_var
@@ -149,6 +149,8 @@ def run_filter(t, a, z, z_var, fix, params=None, q_scale=None, extra_var=None, h
     fixed in the PELVIS heading frame (a pelvis tilt error d gives g*d along a pelvis axis), i.e.
     the world-frame bias state (x, y) is rotated by each yaw increment, and its variance with it
     (diagonal of R P R^T), so it survives turns instead of being re-learnt after each one.
+    step_dt (N,) optional: the time the acceleration into sample k is integrated for (a gap's
+    trapezoid held to PipelineOptions.gap_trapezoid_s; the covariance grows over the whole dt).
     Returns a FilterLog."""
     p = params or FilterParams()
     n = len(t)
@@ -161,6 +163,7 @@ def run_filter(t, a, z, z_var, fix, params=None, q_scale=None, extra_var=None, h
     qs_l = None if q_scale is None else np.asarray(q_scale, dtype=float).tolist()
     ev_l = None if extra_var is None else np.asarray(extra_var, dtype=float).tolist()
     hold_l = None if hold is None else np.asarray(hold, dtype=bool).tolist()
+    sd_l = None if step_dt is None else np.asarray(step_dt, dtype=float).tolist()
     dyaw_l = None
     if yaw is not None:
         dyaw = np.diff(np.asarray(yaw, dtype=float), prepend=float(yaw[0]))
@@ -192,7 +195,7 @@ def run_filter(t, a, z, z_var, fix, params=None, q_scale=None, extra_var=None, h
         qk = q_a * dt * (qs_l[k] if qs_l is not None else 1.0)
         if ev_l is not None:
             qk += ev_l[k]
-        step = 0.0 if (hold_l is not None and hold_l[k]) else dt
+        step = 0.0 if (hold_l is not None and hold_l[k]) else (dt if sd_l is None else sd_l[k])
         if dyaw_l is not None and dyaw_l[k] != 0.0:   # bias fixed in the pelvis heading frame
             c = math.cos(dyaw_l[k])
             sn = math.sin(dyaw_l[k])

@@ -91,9 +91,10 @@ class ErrorStateFilter:
                      + mul(c[3 * i + 2], ph[2], 20))
         b[2] += self.bz
 
-    def predict(self, a, dt_q30, extra_q8, hold=False):
-        """Eq. 2 / 4 / 9 with a (um/s^2, this sample) and the previous sample's a; extra_q8 and
-        hold as velocity.VelocityFilter.predict."""
+    def predict(self, a, dt_q30, extra_q8, hold=False, step_q30=-1):
+        """Eq. 2 / 4 / 9 with a (um/s^2, this sample) and the previous sample's a; extra_q8,
+        hold and step_q30 as velocity.VelocityFilter.predict (the attitude coupling integrated
+        for step_q30 too, as the float's F)."""
         s = self.s
         ap = self.a_prev
         if not self.started:
@@ -102,17 +103,18 @@ class ErrorStateFilter:
             self.started = True
         b = self.b
         v = self.v
+        st = dt_q30 if step_q30 < 0 else step_q30
         for i in range(3):
             if not hold:
-                v[i] = _sat(v[i] + mul(((a[i] + ap[i]) >> 1) - b[i], dt_q30, 30), _V29)
+                v[i] = _sat(v[i] + mul(((a[i] + ap[i]) >> 1) - b[i], st, 30), _V29)
             ap[i] = a[i]
         p = self.p
-        if not hold and dt_q30:
+        if not hold and st:
             c = self.c
             bm = self.bm
             for j in range(9):
-                bm[j] = div(mul(c[j], dt_q30, 25), 1000, 0)
-            bb = -rshift(dt_q30, 13)
+                bm[j] = div(mul(c[j], st, 25), 1000, 0)
+            bb = -rshift(st, 13)
             t = self.t
             for i in range(3):        # T = P_VX + B P_XX
                 for j in range(4):

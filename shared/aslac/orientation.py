@@ -91,6 +91,7 @@ class Orientation:
         self.lp_y = [0, 0, 0]            # low-pass output, Q12 counts
         self.lp_d = [0, 0, 0]            # its step per sample, Q12 counts * 2^8
         self._gl = [0, 0, 0]             # previous gyro counts (gap averaging)
+        self._gd = [0, 0, 0]             # half the rate change across a gap, rad/s Q20
         self.lp_fast = False
         self.recover_us = 0
         self.recover_mag_us = 0          # > 0: faster heading correction (outlasts recover_us)
@@ -304,12 +305,14 @@ class Orientation:
         # strapdown integration of the bias-corrected rate
         w = self.w
         b = self.bias
+        gd = self._gd
         for i in range(3):
             g = raw[at + 3 + i]
             x = b[i]                                # rshift(b[i], 6), inlined
             x = (x >> 5) + 1 >> 1 if x >= 0 else -((-x >> 5) + 1 >> 1)
-            if flags & GAP:     # over a gap: mean of both ends' rates
+            if flags & GAP:     # over a gap: mean of both ends' rates, and half their change
                 w[i] = mul(g + self._gl[i], _GYR_Q30, 11) - x
+                gd[i] = mul(g - self._gl[i], _GYR_Q30, 11)
             elif g >= 0:        # mul(g, _GYR_Q30, 10) inlined: |g| <= 2^15, two partial products
                 w[i] = (g * _GYR_HI << 5) + ((g * _GYR_LO >> 9) + 1 >> 1) - x
             else:
@@ -317,7 +320,10 @@ class Orientation:
                 w[i] = -((g * _GYR_HI << 5) + ((g * _GYR_LO >> 9) + 1 >> 1)) - x
         big = False
         if flags & GAP and dt > s.short_gap_us:   # shorter: integrated through, no recovery
-            big = mul(norm3(w[0], w[1], w[2]), gn.dt_q30, 20) > s.recover_q30   # > 2 deg
+            if s.spread_q30:    # the pelvis: the trapezoid may be off by half the rate's change
+                big = mul(norm3(gd[0], gd[1], gd[2]), gn.dt_q30, 20) > s.spread_q30  # x the gap
+            else:               # turned by more than recover_q30 (2 deg) over the gap
+                big = mul(norm3(w[0], w[1], w[2]), gn.dt_q30, 20) > s.recover_q30
         for i in range(3):
             self._gl[i] = raw[at + 3 + i]
         r2 = 0                                       # |w|^2 in (rad/s Q10)^2, clamped
@@ -335,9 +341,26 @@ class Orientation:
             self.recover_mag_us = s.recover_mag_us
             self.recover_pending = False
         q = self.q_gyr
-        q28_integrate_into(q, q, mul(w[0], gn.dt_q30, 20), mul(w[1], gn.dt_q30, 20),
-                           mul(w[2], gn.dt_q30, 20))
-        q28_renorm_into(q, q)
+        tx = mul(w[0], gn.dt_q30, 20)               # rad Q30
+        ty = mul(w[1], gn.dt_q30, 20)
+        tz = mul(w[2], gn.dt_q30, 20)
+        if (-0x20000000 < tx < 0x20000000 and -0x20000000 < ty < 0x20000000
+                and -0x20000000 < tz < 0x20000000):
+            q28_integrate_into(q, q, tx, ty, tz)
+            q28_renorm_into(q, q)
+        else:   # a gap (or a slow rate at full scale) past q28's 0.5 rad a component, which it
+            # would clamp (a 0.12 s gap in a swinging thigh: 1.2 rad, the board 15 deg off the
+            # float): in pieces of at most 0.5 rad, as the float's one exact rotation
+            tx = mul(w[0], gn.dt_q30, 26)           # rad Q24 (35 rad/s x 1 s < 2^30)
+            ty = mul(w[1], gn.dt_q30, 26)
+            tz = mul(w[2], gn.dt_q30, 26)
+            n = max(abs(tx), abs(ty), abs(tz)) // 0x800000 + 1
+            tx = div(tx, n, 0) << 6
+            ty = div(ty, n, 0) << 6
+            tz = div(tz, n, 0) << 6
+            for _ in range(n):
+                q28_integrate_into(q, q, tx, ty, tz)
+                q28_renorm_into(q, q)
         if flags & GAP:     # self.w is the rate at this sample (eq. 5, world rates), as the
             for i in range(3):      # float reference's; the mean of both ends was integrated
                 x = b[i]

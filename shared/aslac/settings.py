@@ -95,6 +95,11 @@ FIELDS = (
     # while the ankle's acceleration, low-passed over ankle_tau_us, is below ankle_still_mm_s2
     # (ankle.py; 0: off)
     "progression_us", "prog_min_stance_us", "ankle_still_mm_s2", "ankle_tau_us",
+    # eq. 2 over dropped samples: the trapezoid of the gap's two end accelerations for at most
+    # this long (float PipelineOptions.gap_trapezoid_s; 0: the whole gap); the pelvis
+    # orientation recovers from a gap only when its trapezoid may be off by more than
+    # pelvis_spread_q30 (rad Q30; 0: when it turned by more than recover_q30, as the legs)
+    "gap_trap_us", "pelvis_spread_q30",
 )
 
 
@@ -109,12 +114,15 @@ DEFAULTS_100HZ = (
     230400, 100, 2000000, 1, 1, 2, 1, 10240000, 102400, 1, 2000000, 2145, 2145338, 25, 0, 2,
     42949673, 40960000, 154619, 25600, 209715, 1000000, 50, 4096, 2046, 100000, 512, 1, 1000000,
     3000000, 828504, 530243, 477218588, 2120972, 53024288, 59700, 5970004, 390937, 890, 225,
-    20000000, 42893212, 1000000, 3932, 262144, 1440000, 30000, 150000, 2000, 30000,
+    20000000, 42893212, 1000000, 3932, 262144, 1440000, 30000, 150000, 2000, 30000, 100000,
+    56220990,
 )
 
 
 class Settings:
-    """All settings as ints; attribute names are FIELDS."""
+    """All settings as ints; attribute names are FIELDS. spread_q30 (not a field): the gap
+    recovery rule of the orientation filters reading this copy, 0 (the rotation over the gap)
+    except in for_pelvis's copy (pelvis_spread_q30)."""
 
     def __init__(self, values=DEFAULTS_100HZ):
         if len(values) != len(FIELDS):
@@ -125,17 +133,21 @@ class Settings:
             if not isinstance(v, int) or v > SMALL_MAX or v < -SMALL_MAX:
                 raise ValueError("Settings.%s = %r is not an int inside +-(2^30-1)" % (FIELDS[i], v))
             setattr(self, FIELDS[i], v)
+        self.spread_q30 = 0
 
     def values(self):
         return [getattr(self, f) for f in FIELDS]
 
     def for_pelvis(self):
-        """A copy with the pelvis IMU's inclination low-pass (lpp_*) as lp_* (made once, at
-        start-up: the pelvis Orientation reads its coefficients from it)."""
+        """A copy with the pelvis IMU's inclination low-pass (lpp_*) as lp_* and its gap
+        recovery rule (pelvis_spread_q30 as spread_q30), made once at start-up: the pelvis
+        Orientation reads its coefficients from it."""
         v = self.values()
         v[FIELDS.index("lp_a_q30")] = self.lpp_a_q30
         v[FIELDS.index("lp_b_q30")] = self.lpp_b_q30
-        return Settings(v)
+        p = Settings(v)
+        p.spread_q30 = self.pelvis_spread_q30
+        return p
 
 
 def lp_gain_q30(dt_us, tau_us):
@@ -170,6 +182,7 @@ class Gains:
     def __init__(self):
         self.dt_us = 0
         self.dt_q30 = 0          # dt in s, Q30 (dt <= 1 s)
+        self.step_q30 = 0        # what eq. 2 integrates for: dt, over a gap at most gap_trap_us
         self.gap = False
         self.gap_reset = False
         self.k_rest = 0
@@ -195,6 +208,11 @@ class Gains:
             return                    # same dt as the last step (the usual case): same gains
         self.dt_us = dt_us
         self.dt_q30 = mul(dt_us, 70368744, 16)   # 2^30 / 1e6 = 1073.74 = 70368744 / 2^16
+        cap = s.gap_trap_us if s.gap_trap_us > s.nominal_us else s.nominal_us
+        if self.gap and s.gap_trap_us > 0 and dt_us > cap:
+            self.step_q30 = mul(cap, 70368744, 16)
+        else:
+            self.step_q30 = self.dt_q30
         self.k_rest = lp_gain_q30(dt_us, s.rest_tau_us)
         self.k_mag = lp_gain_q30(dt_us, s.tau_mag_us)
         self.k_mag_recover = lp_gain_q30(dt_us, s.tau_mag_recover_us)

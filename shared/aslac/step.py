@@ -312,7 +312,8 @@ class Aslac:
         elif s.bias_frame:  # bias held in the pelvis heading frame: turned with the pelvis
             vf.turn(ms[0], cal.y_q14[0])
         # the first sample has no interval before it: nothing to integrate (float dt = 0)
-        vf.predict(a, 0 if first else gn.dt_q30, extra, pelvis_bad or self.pelvis_was_bad)
+        vf.predict(a, 0 if first else gn.dt_q30, extra, pelvis_bad or self.pelvis_was_bad,
+                   0 if first else gn.step_q30)
         self.pelvis_was_bad = pelvis_bad
         vflag = vf.update(fix, self.z, self.zvar, dt)
         if vflag == velocity.FIX:

@@ -149,11 +149,13 @@ class VelocityFilter:
         pb[0] += d
         pb[1] -= d
 
-    def predict(self, a, dt_q30, extra_q8, hold=False):
+    def predict(self, a, dt_q30, extra_q8, hold=False, step_q30=-1):
         """Eq. 2 / 4 / 9 with a (um/s^2, this sample) and the previous sample's a; extra_q8:
         variance added for an untrusted pelvis sample ((mm/s)^2 Q8, 0 normally); hold: the
         acceleration is unknown (a saturated or frozen pelvis sample, or the one after it):
-        the velocity is held, only its variance grows (as the float reference's `hold`)."""
+        the velocity is held, only its variance grows (as the float reference's `hold`);
+        step_q30: the time the acceleration is integrated for (Gains.step_q30: over a gap at
+        most gap_trap_us; -1: dt), the variance growing over dt."""
         s = self.s
         ap = self.a_prev
         if not self.started:
@@ -163,10 +165,11 @@ class VelocityFilter:
         q = mul(s.q_acc_q8_s, dt_q30, 30) + extra_q8     # both < 2^29
         qb = mul(s.q_bias_q8_s, dt_q30, 30) if self.state_bias else 0
         pb = self.pbb
+        st = dt_q30 if step_q30 < 0 else step_q30
         for i in range(3):
             avg = (a[i] + ap[i]) >> 1
             if not hold:
-                self.v[i] = _sat(self.v[i] + mul(avg - self.b[i], dt_q30, 30), _V29)
+                self.v[i] = _sat(self.v[i] + mul(avg - self.b[i], st, 30), _V29)
             ap[i] = a[i]
             pbb = pb[i]
             dpb = mul(pbb, dt_q30, 30)
