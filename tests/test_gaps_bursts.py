@@ -35,15 +35,17 @@ import numpy as np
 import pytest
 
 from host import evaluate
-from host.engines import counts as cnt
 from host.engines.params import settings_values
+from host.reference.frames import quat_to_matrix
 from host.reference.options import PipelineOptions
 from host.reference.orientation_filter import OrientationFilter
 from host.sim import gait_plan
-from shared.aslac.orientation import Orientation
 from shared.aslac.settings import Gains, Settings
 from tests.estimate_common import edited, run_engine, simulated
+from tests.test_heading_kf import _board_frames
 
+SEGS = ("pelvis", "thigh", "shank")
+ZERO_HARD = {seg: np.zeros(3) for seg in SEGS}
 BURSTS_S = (4.6, 6.1, 7.7, 9.2, 10.8, 12.3)
 BURST_LEN_S = 0.115          # 11 samples dropped: a 0.12 s step in t
 
@@ -95,25 +97,30 @@ def _turning(rate_before, rate_after, gap_s, rest_s=3.0):
     return edited(rec, "turning", edit)
 
 
-def _recovering_after_gap(rec, seg="pelvis"):
-    """(float, board) of seg's filter: is it in its fast recovery just after the gap?"""
+def _upto_gap(rec):
+    """(the recording up to and including the first sample after its gap, that sample's index)"""
     t = np.asarray(rec.t, float)
     k_gap = int(np.argmax(np.diff(t) > 0.05)) + 1
+    return edited(rec, "upto", lambda cols, tt: np.arange(len(tt)) <= k_gap), k_gap
+
+
+def _float_filter(rec, seg):
+    """seg's float orientation filter (the pipeline's parameters for it) run over rec."""
+    t = np.asarray(rec.t, float)
     static = (t - t[0]) < float(rec.meta["static_s"])
     d = rec.imu[seg]
     f = OrientationFilter(PipelineOptions().orientation_params(seg), rate_hz=100.0)
-    for k in range(k_gap + 1):
-        f.update(t[k], d["acc"][k], d["gyr"][k], d["mag"][k], static=bool(static[k]))
-    s = Settings(settings_values(100.0))
-    raw, t_us = cnt.to_counts(rec)
-    rows = raw.tolist()
-    j = ("pelvis", "thigh", "shank").index(seg)
-    b = Orientation(s.for_pelvis() if seg == "pelvis" else s, 0, [0, 0, 0])
-    gn = Gains()
-    for k in range(k_gap + 1):
-        gn.update(s, s.nominal_us if k == 0 else int((t_us[k] - t_us[k - 1]) % (1 << 30)))
-        b.update(rows[k], 9 * j, bool(static[k]), gn, bool(rows[k][31] & (0x02, 0x08, 0x20)[j]))
-    return f.recover_time > 0, b.recover_us > 0
+    for k in range(len(t)):
+        q, _ = f.update(t[k], d["acc"][k], d["gyr"][k], d["mag"][k], static=bool(static[k]))
+    return f, q
+
+
+def _recovering_after_gap(rec, seg="pelvis"):
+    """(float, board) of seg's filter: is it in its fast recovery just after the gap?"""
+    upto, _ = _upto_gap(rec)
+    f, _ = _float_filter(upto, seg)
+    _, fl = _board_frames(upto, settings_values(100.0), ZERO_HARD)
+    return f.recover_time > 0, fl[SEGS.index(seg)].recover_us > 0
 
 
 def test_a_steady_turn_through_a_gap_is_integrated_through_by_the_pelvis():
@@ -142,27 +149,10 @@ def test_a_small_rate_change_across_a_gap_is_not():
 
 def test_the_board_turns_through_a_long_gap_as_the_float():
     """8 rad/s through 0.2 s: 1.6 rad in one step, past the 0.5 rad the board's step takes."""
-    rec = _turning(8.0, 8.0, 0.2)
-    t = np.asarray(rec.t, float)
-    k_gap = int(np.argmax(np.diff(t) > 0.05)) + 1
-    static = (t - t[0]) < float(rec.meta["static_s"])
-    d = rec.imu["shank"]
-    f = OrientationFilter(rate_hz=100.0)
-    s = Settings(settings_values(100.0))
-    raw, t_us = cnt.to_counts(rec)
-    rows = raw.tolist()
-    b = Orientation(s, 0, [0, 0, 0])
-    gn = Gains()
-    for k in range(k_gap + 1):
-        q, _ = f.update(t[k], d["acc"][k], d["gyr"][k], d["mag"][k], static=bool(static[k]))
-        gn.update(s, s.nominal_us if k == 0 else int((t_us[k] - t_us[k - 1]) % (1 << 30)))
-        b.update(rows[k], 18, bool(static[k]), gn, bool(rows[k][31] & 0x20))
-    Rb = np.asarray(b.m, float).reshape(3, 3) / 16384.0
-    w, x, y, z = q
-    Rf = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                   [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                   [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-    e = Rb.T @ Rf
+    upto, k_gap = _upto_gap(_turning(8.0, 8.0, 0.2))
+    _, q = _float_filter(upto, "shank")
+    R_fx, _ = _board_frames(upto, settings_values(100.0), ZERO_HARD)
+    e = R_fx["shank"][k_gap].T @ quat_to_matrix(np.asarray(q, float))
     ang = math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(e) - 1) / 2))))
     assert ang < 0.5, ang       # the 0.5 rad clamp left it 64 deg behind
 
