@@ -99,7 +99,8 @@ def settings_values(rate_hz=100.0, options=None):
 
     lpa, lpb = lp(op.tau_acc_s)
     lfa, lfb = lp(op.tau_acc_recover_s)
-    lppa, lppb = lp(po.orientation_params("pelvis").tau_acc_s)
+    op_pelvis = po.orientation_params("pelvis")       # its low-pass and its gap rule
+    lppa, lppb = lp(op_pelvis.tau_acc_s)
     c4 = 16.0
     v = {
         "rate_hz": int(round(rate_hz)), "nominal_us": int(round(nominal_us)),
@@ -185,8 +186,8 @@ def settings_values(rate_hz=100.0, options=None):
         int(math.floor(cp.swing_rad_s / GYRO_SCALE)),
         "short_gap_us": int(round(op.short_gap_s * 1e6)),
         "gap_trap_us": int(round(po.gap_trapezoid_s * 1e6)) if po.gap_trapezoid_s else 0,
-        "pelvis_spread_q30": _q(math.radians(po.pelvis_recover_spread_deg), 30)
-        if po.pelvis_recover_spread_deg else 0,
+        "pelvis_spread_q30": _q(math.radians(op_pelvis.recover_spread_deg), 30)
+        if op_pelvis.recover_spread_deg else 0,
         "huber_q8": int(round(getattr(fp, "huber_sigma", 0.0) * 256)),
     }
     v.update(_heading_kf_values(op))

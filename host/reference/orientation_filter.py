@@ -437,11 +437,9 @@ class OrientationFilter:
         # turn is integrated through exactly, what a gap hides is the rate changing inside it.
         # (0.5 us tolerance: the board compares whole microseconds, and a gap of exactly
         # short_gap_s summed in float lands on either side of it at random)
-        if p.recover_spread_deg is None:
-            lost = flags & GAP and dt > p.short_gap_s + 5e-7 and ang > math.radians(p.recover_deg)
-        else:
-            lost = (flags & GAP and dt > p.short_gap_s + 5e-7
-                    and spread > math.radians(p.recover_spread_deg))
+        off, lim = (ang, p.recover_deg) if p.recover_spread_deg is None else \
+            (spread, p.recover_spread_deg)
+        lost = flags & GAP and dt > p.short_gap_s + 5e-7 and off > math.radians(lim)
         if self.recover_pending or gyr_sat or lost:
             self.recover_time = p.recover_s      # the attitude may be off: re-converge fast
             self.recover_mag_time = p.recover_mag_s
